@@ -1,0 +1,26 @@
+# netsim developer commands. Everything sets itself up in .venv from pyproject.toml.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test bench clean
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e ".[test,bench]"
+	touch $(STAMP)
+
+demo: $(STAMP)  ## seed rig full apply: prints a summary, writes out/full-apply.png and .csv
+	mkdir -p out
+	$(BIN)/netsim run seed_rig --scenario full-apply --plot out/full-apply.png --csv out/full-apply.csv
+
+test: $(STAMP)  ## the test suite
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)  ## benchmarks (print tables and JSON)
+	$(BIN)/python benchmarks/chain.py
+
+clean:
+	rm -rf $(VENV) out

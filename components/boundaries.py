@@ -1,0 +1,69 @@
+"""Boundaries of fixed state: an air supply and the atmosphere."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from netsim import Component, Parameters, PortSpec, VariableSpec, param
+
+
+class BoundaryParams(Parameters):
+    pressure: float = param(101325.0, unit="Pa", doc="Absolute pressure of the boundary", gt=0.0)
+    temperature: float = param(293.15, unit="K", doc="Temperature of the gas leaving the boundary", gt=0.0)
+
+
+class _Boundary(Component):
+    """A node of fixed pressure and temperature; no states."""
+
+    Params = BoundaryParams
+    ports = (PortSpec("port", "volume", "the boundary node; takes any number of connections"),)
+    variables = (
+        VariableSpec("p", "Pa", "absolute pressure"),
+        VariableSpec("T", "K", "temperature"),
+        VariableSpec("mdot", "kg/s", "net mass flow out of the boundary into the network"),
+    )
+
+    @classmethod
+    def node_state(cls, g, x, u):
+        return {"port": g.p.pressure}, {"port": g.p.temperature}
+
+    @classmethod
+    def outputs(cls, g, x, u, P, T, m, H):
+        return {"p": P["port"], "T": T["port"], "mdot": -m["port"]}
+
+
+class Supply(_Boundary):
+    """An air supply of fixed pressure and temperature (a regulated source or a
+    very large tank).
+
+    Parameters
+    ----------
+    name : str
+    pressure : float
+        Absolute pressure [Pa].
+    temperature : float
+        Temperature [K], default 293.15.
+
+    Variables: ``p`` [Pa], ``T`` [K], ``mdot`` [kg/s] delivered into the network.
+    """
+
+    def __init__(self, name: str, pressure: float, temperature: float = 293.15, **kw):
+        super().__init__(name, pressure=pressure, temperature=temperature, **kw)
+
+
+class Atmosphere(_Boundary):
+    """The atmosphere, an infinite sink and source at fixed state.
+
+    Parameters
+    ----------
+    name : str
+    pressure : float
+        Absolute pressure [Pa], default 101325.0.
+    temperature : float
+        Temperature [K], default 293.15.
+
+    Variables: ``p``, ``T``, ``mdot`` (negative while air is exhausted into it).
+    """
+
+    def __init__(self, name: str, pressure: float = 101325.0, temperature: float = 293.15, **kw):
+        super().__init__(name, pressure=pressure, temperature=temperature, **kw)

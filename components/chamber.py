@@ -1,0 +1,198 @@
+"""The seed's brake chamber: a gas volume with a moving, spring-returned piston."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from scipy.optimize import brentq
+
+from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
+from netsim.gas import R_AIR, isentropic_temperature, volume_pressure_rate
+from netsim.units import INCH, PSI
+
+Thermal = Literal["isothermal", "isentropic", "adiabatic"]
+
+
+class BrakeChamberParams(Parameters):
+    area: float = param(unit="m^2", doc="Effective diaphragm (piston) area A_p", gt=0.0)
+    dead_volume: float = param(unit="m^3", doc="Volume at zero stroke V_d (plumbing, manifold, diaphragm shape)", gt=0.0)
+    stroke: float = param(unit="m", doc="Maximum stroke L (hard stop)", gt=0.0)
+    mass: float = param(3.0, unit="kg", doc="Moving mass M (diaphragm, push plate, rod, reflected slack adjuster)", gt=0.0)
+    spring_rate: float = param(unit="N/m", doc="Return spring stiffness K_s", ge=0.0)
+    spring_preload: float = param(unit="N", doc="Return spring force at zero stroke F_0", ge=0.0)
+    viscous: float = param(1500.0, unit="N s/m", doc="Viscous friction coefficient mu_u", ge=0.0)
+    coulomb: float = param(50.0, unit="N", doc="Coulomb (dry) friction force mu_c", ge=0.0)
+    contact_stroke: float = param(unit="m", doc="Stroke at which the shoes touch the drum (brake load starts)", ge=0.0)
+    load_stiffness: float = param(unit="N/m", doc="Stiffness of the brake load beyond contact (shoes, drum, linkage)", ge=0.0)
+    stop_stiffness: float = param(1e7, unit="N/m", doc="Penalty stiffness of the hard stops at 0 and L", gt=0.0)
+    stick_velocity: float = param(1e-3, unit="m/s", doc="Karnopp stick band half-width", gt=0.0)
+    stick_time: float = param(1e-3, unit="s", doc="Time constant with which a sticking piston is brought to rest", gt=0.0)
+    p_atm: float = param(101325.0, unit="Pa", doc="Pressure on the vented back of the diaphragm", gt=0.0)
+    pressure: float = param(101325.0, unit="Pa", doc="Initial absolute pressure (piston starts at rest where it puts it)", gt=0.0)
+    temperature: float = param(293.15, unit="K", doc="Initial gas temperature", gt=0.0)
+    thermal: Thermal = param("isentropic", unit="-", doc="Thermal model of the gas volume (physics.md sec. 4)")
+
+
+def _type_data(n_in2: float, stroke_in: float, stroke_100_in: float, contact_in: float = 0.5) -> dict:
+    """Default data of a Type-N chamber.
+
+    - area: N in^2 (the type number is the effective area; physics.md sec. 5);
+    - stroke: maximum stroke (physics.md sec. 5: Type 20 2.25 in, Type 30 2.5 in;
+      Type 24 2.5 in, assumed as Type 30);
+    - dead volume: Type 30 full-stroke volume 89 in^3 = 1.46 L (physics.md sec. 10)
+      minus A_p L gives 0.231 L, i.e. 11.9 mm of equivalent stroke; other types
+      scaled with area (assumed);
+    - return spring: push-out at 4 psi gauge (F_0 = 4 psi * A_p) and +50 % force
+      at full stroke (assumed; typical of service chambers);
+    - brake load: shoes touch at 0.5 in stroke and the stroke at 100 psi gauge is
+      ``stroke_100_in`` (assumed: a correctly adjusted brake, below the CVSA
+      readjustment limits 1.75 in Type 20, 2.0 in Types 24/30), which fixes
+      the load stiffness.
+    """
+    area = n_in2 * INCH**2
+    stroke = stroke_in * INCH
+    preload = 4.0 * PSI * area
+    k_s = 0.5 * preload / stroke
+    x100, xc = stroke_100_in * INCH, contact_in * INCH
+    k_load = (100.0 * PSI * area - preload - k_s * x100) / (x100 - xc)
+    return dict(area=area, stroke=stroke, dead_volume=area * 0.0119, spring_preload=preload,
+                spring_rate=k_s, contact_stroke=xc, load_stiffness=k_load)
+
+
+class BrakeChamber(Component):
+    """The seed's brake chamber with moving piston (physics.md section 5).
+
+    ``V(x) = V_d + A_p x``;
+    ``M dv/dt = A_p (P - P_atm) - K_s x - F_0 - K_load max(x - x_c, 0) - mu_u v - F_stop - F_c``,
+    with penalty hard stops at 0 and L (stiffness ``stop_stiffness``, critically
+    damped, acting only while penetrating) and Karnopp stick-slip friction:
+    inside ``|v| < stick_velocity`` the friction cancels the applied force (and
+    brings v to rest with time constant ``stick_time``) up to ``coulomb``.
+    Gas pressure as in :class:`~components.Reservoir` with ``dV/dt = A_p v``.
+
+    Parameters
+    ----------
+    name : str
+    **params
+        See :class:`BrakeChamberParams`; use :meth:`type20`, :meth:`type24`,
+        :meth:`type30` for documented default data.
+
+    Port ``port`` (volume). States ``p`` (and ``m`` if adiabatic), ``x``, ``v``.
+    Variables ``T`` [K], ``m`` [kg], ``V`` [m^3], ``force`` [N] push-rod force
+    ``F_A = A_p (P - P_atm) - K_s x - F_0``, ``mdot`` [kg/s] net inflow.
+    """
+
+    Params = BrakeChamberParams
+    ports = (PortSpec("port", "volume", "the chamber's air inlet"),)
+    variables = (
+        VariableSpec("T", "K", "gas temperature"),
+        VariableSpec("m", "kg", "mass of air"),
+        VariableSpec("V", "m^3", "gas volume V_d + A_p x"),
+        VariableSpec("force", "N", "push-rod force A_p (P - P_atm) - K_s x - F_0"),
+        VariableSpec("mdot", "kg/s", "net mass inflow"),
+    )
+
+    def check(self):
+        p = self.params
+        if p.contact_stroke > p.stroke:
+            self.fail(f"contact_stroke ({p.contact_stroke} m) exceeds stroke ({p.stroke} m)")
+
+    # ------------------------------------------------------------- defaults
+    @classmethod
+    def type20(cls, name: str, **overrides) -> "BrakeChamber":
+        """Type 20 service chamber: 20 in^2, 2.25 in stroke, 1.5 in at 100 psi."""
+        return cls(name, **{**_type_data(20.0, 2.25, 1.5), **overrides})
+
+    @classmethod
+    def type24(cls, name: str, **overrides) -> "BrakeChamber":
+        """Type 24 service chamber: 24 in^2, 2.5 in stroke, 1.75 in at 100 psi."""
+        return cls(name, **{**_type_data(24.0, 2.5, 1.75), **overrides})
+
+    @classmethod
+    def type30(cls, name: str, **overrides) -> "BrakeChamber":
+        """Type 30 service chamber: 30 in^2 (0.01935 m^2, 3000 lbf at 100 psi),
+        2.5 in stroke, 1.46 L at full stroke, 1.75 in stroke at 100 psi."""
+        return cls(name, **{**_type_data(30.0, 2.5, 1.75), **overrides})
+
+    # ------------------------------------------------------------- states
+    def state_specs(self):
+        p = self.params
+        s = (StateSpec("p", "Pa", "absolute pressure", scale=1e5),)
+        if p.thermal == "adiabatic":
+            v_full = p.dead_volume + p.area * p.stroke
+            s += (StateSpec("m", "kg", "mass of air", scale=1e5 * v_full / (R_AIR * 293.15)),)
+        return s + (
+            StateSpec("x", "m", "push-rod stroke", scale=1e-2),
+            StateSpec("v", "m/s", "push-rod velocity", scale=1e-1),
+        )
+
+    def equilibrium_stroke(self, pressure: float) -> float:
+        """Stroke [m] at which the piston rests at ``pressure`` (no friction)."""
+        p = self.params
+
+        def f(x):
+            return float(_static_force(p.area * (pressure - p.p_atm), x, p.spring_preload, p.spring_rate,
+                                       p.load_stiffness, p.contact_stroke, p.stroke, p.stop_stiffness))
+
+        return brentq(f, -1.0, p.stroke + 1.0, xtol=1e-15, rtol=1e-15)
+
+    def initial_state(self):
+        p = self.params
+        x = self.equilibrium_stroke(p.pressure)
+        V = p.dead_volume + p.area * x
+        return {"p": p.pressure, "m": p.pressure * V / (R_AIR * p.temperature), "x": x, "v": 0.0}
+
+    # ------------------------------------------------------------- kernels
+    @classmethod
+    def prepare(cls, g):
+        g.p["stop_damping"] = 2.0 * np.sqrt(g.p.stop_stiffness * g.p.mass)
+
+    @classmethod
+    def _T(cls, g, x, V):
+        mode = g.opt.thermal
+        if mode == "isothermal":
+            return np.broadcast_to(g.p.temperature, x["p"].shape)
+        if mode == "isentropic":
+            return isentropic_temperature(x["p"], g.p.pressure, g.p.temperature)
+        return x["p"] * V / (np.maximum(x["m"], 1e-300) * R_AIR)
+
+    @classmethod
+    def node_state(cls, g, x, u):
+        V = g.p.dead_volume + g.p.area * x["x"]
+        return {"port": x["p"]}, {"port": cls._T(g, x, V)}
+
+    @classmethod
+    def derivatives(cls, g, x, u, P, T, m, H):
+        q = g.p
+        pos, vel, p = x["x"], x["v"], x["p"]
+        V = q.dead_volume + q.area * pos
+        d = {"p": volume_pressure_rate(g.opt.thermal, p, T["port"], V, q.area * vel, m["port"], H["port"])}
+        if g.opt.thermal == "adiabatic":
+            d["m"] = m["port"]
+        F = _static_force(q.area * (p - q.p_atm), pos, q.spring_preload, q.spring_rate,
+                          q.load_stiffness, q.contact_stroke, q.stroke, q.stop_stiffness)
+        penetrating = (pos < 0.0) | (pos > q.stroke)
+        F = F - q.viscous * vel - np.where(penetrating, q.stop_damping * vel, 0.0)
+        # Karnopp stick-slip: inside the band friction holds the piston if it can
+        need = F + q.mass * vel / q.stick_time
+        f_stick = np.clip(need, -q.coulomb, q.coulomb)
+        f_slip = q.coulomb * np.sign(vel)
+        fric = np.where(np.abs(vel) < q.stick_velocity, f_stick, f_slip)
+        d["x"] = vel
+        d["v"] = (F - fric) / q.mass
+        return d
+
+    @classmethod
+    def outputs(cls, g, x, u, P, T, m, H):
+        q = g.p
+        V = q.dead_volume + q.area * x["x"]
+        mass = x["m"] if "m" in x else x["p"] * V / (R_AIR * T["port"])
+        force = q.area * (x["p"] - q.p_atm) - q.spring_rate * x["x"] - q.spring_preload
+        return {"T": T["port"], "m": mass, "V": V, "force": force, "mdot": m["port"]}
+
+
+def _static_force(f_gas, x, f0, ks, k_load, xc, stroke, k_stop):
+    """Net static force on the piston: gas minus spring, brake load and stops [N]."""
+    return (f_gas - f0 - ks * x - k_load * np.maximum(x - xc, 0.0)
+            - k_stop * (np.minimum(x, 0.0) + np.maximum(x - stroke, 0.0)))

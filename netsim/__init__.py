@@ -1,0 +1,34 @@
+"""netsim: a graph-based simulator of pneumatic component networks.
+
+The engine (this package) knows nothing about brakes: it assembles typed
+components (``components``) joined port to port into one stiff ODE, integrates
+it and returns named signals.
+"""
+
+from . import gas, signals, units
+from .component import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
+from .errors import InputError, NetsimError, NetworkError, ParameterError, SolverError
+from .network import Network
+from .results import Result
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Network",
+    "Result",
+    "Component",
+    "Parameters",
+    "PortSpec",
+    "StateSpec",
+    "InputSpec",
+    "VariableSpec",
+    "param",
+    "signals",
+    "gas",
+    "units",
+    "NetsimError",
+    "NetworkError",
+    "ParameterError",
+    "InputError",
+    "SolverError",
+]

@@ -1,0 +1,339 @@
+"""The component API: ports, states, inputs, variables, parameters and kernels.
+
+A component *declares* what it has; it holds no simulation values. The
+assembly (:mod:`netsim.assembly`) copies the parameters of all components of
+one kernel type into arrays and calls the type's kernels once per right-hand
+side evaluation with those arrays, so the cost of a call grows with the number
+of component *types*, not of components.
+
+Port kinds follow Modelica's fluid convention:
+
+- a ``volume`` port belongs to a component that owns a pressure node (a
+  volume or a boundary of fixed state). It may take any number of connections.
+- a ``flow`` port belongs to a flow element. It connects to exactly one volume
+  port, reads that node's pressure and temperature and returns the mass flow
+  (and enthalpy flow) *into the component* through the port.
+
+Kernels (class methods, all arguments are arrays over the group's instances,
+with an optional leading time axis):
+
+``node_state(g, x, u) -> (P, T)``
+    volume ports only: dicts port name -> pressure [Pa], temperature [K].
+``port_flows(g, x, u, P, T) -> (m, H)``
+    flow ports only: dicts port name -> mass flow [kg/s] and enthalpy flow [W]
+    into the component; ``P``, ``T`` hold every port's node state.
+``derivatives(g, x, u, P, T, m, H) -> dict state -> dx/dt``
+    ``m``/``H`` hold, for volume ports, the net inflow into the node from the
+    flow elements connected to it, and for flow ports the values returned by
+    ``port_flows``.
+``outputs(g, x, u, P, T, m, H) -> dict variable -> value``
+    algebraic output variables, evaluated on the stored results only.
+
+``g`` is the :class:`Group`: ``g.p.<name>`` parameter arrays (numeric fields),
+``g.opt.<name>`` options shared by the group (non-numeric fields, part of the
+kernel key), ``g.n`` the number of instances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import pydantic
+
+from .errors import ParameterError
+
+__all__ = [
+    "PortSpec",
+    "StateSpec",
+    "InputSpec",
+    "VariableSpec",
+    "Port",
+    "Component",
+    "Parameters",
+    "Group",
+]
+
+
+@dataclass(frozen=True)
+class PortSpec:
+    """Declaration of a port: ``kind`` is ``"volume"`` or ``"flow"``."""
+
+    name: str
+    kind: str
+    doc: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("volume", "flow"):
+            raise ValueError(f"port kind must be 'volume' or 'flow', not {self.kind!r}")
+
+
+@dataclass(frozen=True)
+class StateSpec:
+    """A continuous state: name, SI unit, doc and nominal magnitude ``scale``
+    (absolute tolerance of the state = ``atol * scale``)."""
+
+    name: str
+    unit: str
+    doc: str = ""
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class InputSpec:
+    """An input: default value, unit, doc, optional closed ``bounds`` and an
+    optional finite set of allowed ``values`` (a discrete command)."""
+
+    name: str
+    unit: str
+    doc: str = ""
+    default: float = 0.0
+    bounds: tuple[float, float] | None = None
+    values: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True)
+class VariableSpec:
+    """An output variable computed by the ``outputs`` kernel."""
+
+    name: str
+    unit: str
+    doc: str = ""
+
+
+class Parameters(pydantic.BaseModel):
+    """Base of component parameter models: unknown keywords are errors,
+    assignments are validated, values are immutable after construction."""
+
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+@dataclass(frozen=True)
+class Port:
+    """A port of a component instance; ``str(port)`` is ``"component.port"``."""
+
+    component: "Component"
+    name: str
+
+    @property
+    def spec(self) -> PortSpec:
+        return self.component.port_spec(self.name)
+
+    @property
+    def kind(self) -> str:
+        return self.spec.kind
+
+    @property
+    def path(self) -> str:
+        return f"{self.component.name}.{self.name}"
+
+    def __str__(self) -> str:
+        return self.path
+
+    def __repr__(self) -> str:
+        return f"<Port {self.path} ({self.kind})>"
+
+
+def _check_name(name: Any, what: str) -> str:
+    if not isinstance(name, str) or not name or not name.replace("_", "a").isalnum() or name[0].isdigit():
+        raise ParameterError(
+            f"{what} name {name!r} is invalid: use letters, digits and '_', not starting with a digit"
+        )
+    return name
+
+
+class Component:
+    """Base class of every network component.
+
+    Subclasses set the class attributes ``Params`` (a :class:`Parameters`
+    model), ``ports``, ``states``, ``inputs`` and ``variables``, and implement
+    the kernels listed in the module docstring. Instances are created with a
+    name and keyword parameters, validated by ``Params``.
+    """
+
+    Params: ClassVar[type[Parameters]] = Parameters
+    ports: ClassVar[tuple[PortSpec, ...]] = ()
+    states: ClassVar[tuple[StateSpec, ...]] = ()
+    inputs: ClassVar[tuple[InputSpec, ...]] = ()
+    variables: ClassVar[tuple[VariableSpec, ...]] = ()
+
+    def __init__(self, name: str, **params: Any):
+        self.name = _check_name(name, type(self).__name__)
+        try:
+            self.params = self.Params(**params)
+        except pydantic.ValidationError as exc:
+            raise ParameterError(self._format_validation(exc)) from None
+        self.check()
+
+    # ----------------------------------------------------------- declarations
+    def _format_validation(self, exc: pydantic.ValidationError) -> str:
+        lines = []
+        fields = self.Params.model_fields
+        for err in exc.errors():
+            loc = ".".join(str(p) for p in err["loc"]) or "?"
+            if err["type"] == "extra_forbidden":
+                known = ", ".join(fields)
+                lines.append(f"unknown parameter {loc!r} (known: {known})")
+            elif err["type"] == "missing":
+                lines.append(f"missing required parameter {loc!r}")
+            else:
+                unit = _unit_of(fields.get(loc))
+                lines.append(f"parameter {loc!r} = {err.get('input')!r}{unit}: {err['msg']}")
+        return f"{type(self).__name__} {self.name!r}: " + "; ".join(lines)
+
+    def check(self) -> None:
+        """Cross-parameter checks; raise :class:`ParameterError` via :meth:`fail`."""
+
+    def fail(self, message: str):
+        """Raise a :class:`ParameterError` naming this component."""
+        raise ParameterError(f"{type(self).__name__} {self.name!r}: {message}")
+
+    def state_specs(self) -> tuple[StateSpec, ...]:
+        """The states of this instance (may depend on options such as ``thermal``)."""
+        return self.states
+
+    def variable_specs(self) -> tuple[VariableSpec, ...]:
+        return self.variables
+
+    def kernel_key(self) -> tuple:
+        """Instances with equal keys share one kernel call; it must include every
+        option that changes the states or the equations."""
+        opts = tuple(sorted(self.options().items()))
+        return (type(self), opts, tuple(s.name for s in self.state_specs()))
+
+    def options(self) -> dict[str, Any]:
+        """Non-numeric parameters (strings, booleans): equal across a group."""
+        return {
+            k: v
+            for k, v in self.params.model_dump().items()
+            if not isinstance(v, (int, float)) or isinstance(v, bool)
+        }
+
+    def numeric_params(self) -> dict[str, float]:
+        return {
+            k: float(v)
+            for k, v in self.params.model_dump().items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)
+        }
+
+    def initial_state(self) -> dict[str, float]:
+        """Initial values of the states, by name."""
+        return {}
+
+    def port_spec(self, name: str) -> PortSpec:
+        for p in self.ports:
+            if p.name == name:
+                return p
+        known = ", ".join(p.name for p in self.ports) or "none"
+        from .errors import NetworkError
+
+        raise NetworkError(f"{type(self).__name__} {self.name!r} has no port {name!r} (ports: {known})")
+
+    def port(self, name: str) -> Port:
+        self.port_spec(name)
+        return Port(self, name)
+
+    def __getattr__(self, item: str) -> Port:
+        # ports are attributes: tank.port, hole.a
+        if item.startswith("_") or item in ("params", "name"):
+            raise AttributeError(item)
+        for p in type(self).ports:
+            if p.name == item:
+                return Port(self, item)
+        raise AttributeError(f"{type(self).__name__} {self.__dict__.get('name')!r} has no attribute or port {item!r}")
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
+        return f"{type(self).__name__}({self.name!r}, {args})"
+
+    def __eq__(self, other) -> bool:
+        return type(self) is type(other) and self.name == other.name and self.params == other.params
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.name))
+
+    # ---------------------------------------------------------------- kernels
+    @classmethod
+    def prepare(cls, g: "Group") -> None:
+        """Assembly-time hook: add derived parameter arrays to ``g.p``."""
+
+    @classmethod
+    def node_state(cls, g, x, u):
+        return {}, {}
+
+    @classmethod
+    def port_flows(cls, g, x, u, P, T):
+        return {}, {}
+
+    @classmethod
+    def derivatives(cls, g, x, u, P, T, m, H):
+        return {}
+
+    @classmethod
+    def outputs(cls, g, x, u, P, T, m, H):
+        return {}
+
+
+def _unit_of(field_info) -> str:
+    if field_info is None or not field_info.json_schema_extra:
+        return ""
+    unit = field_info.json_schema_extra.get("unit")  # type: ignore[union-attr]
+    return f" [{unit}]" if unit else ""
+
+
+def param(default: Any = ..., *, unit: str, doc: str, **bounds: Any):
+    """A pydantic field with a unit and a doc string: ``param(0.8, unit="-", doc="...", gt=0, le=1)``."""
+    return pydantic.Field(default, description=doc, json_schema_extra={"unit": unit}, **bounds)
+
+
+class _Namespace:
+    """Attribute access to a dict of arrays: ``g.p.area``."""
+
+    def __init__(self, data: dict[str, Any]):
+        self.__dict__.update(data)
+
+    def __setitem__(self, key, value):
+        self.__dict__[key] = value
+
+    def __getitem__(self, key):
+        return self.__dict__[key]
+
+    def keys(self):
+        return self.__dict__.keys()
+
+
+@dataclass
+class Group:
+    """All instances of one kernel type in an assembled network."""
+
+    cls: type
+    key: tuple
+    components: list
+    state_names: tuple[str, ...]
+    offset: int = 0
+    p: _Namespace = field(default=None)  # type: ignore[assignment]
+    opt: _Namespace = field(default=None)  # type: ignore[assignment]
+    # filled by the assembly
+    port_nodes: dict[str, np.ndarray] = field(default_factory=dict)
+    input_index: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self):
+        comps = self.components
+        names = list(comps[0].numeric_params())
+        self.p = _Namespace({k: np.array([c.numeric_params()[k] for c in comps]) for k in names})
+        self.opt = _Namespace(dict(comps[0].options()))
+        self.cls.prepare(self)
+
+    @property
+    def n(self) -> int:
+        return len(self.components)
+
+    @property
+    def size(self) -> int:
+        return self.n * len(self.state_names)
+
+    def unpack(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Views of the group's states in the flat vector ``x`` (state-major)."""
+        n, o = self.n, self.offset
+        return {s: x[..., o + k * n : o + (k + 1) * n] for k, s in enumerate(self.state_names)}

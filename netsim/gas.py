@@ -1,0 +1,403 @@
+"""Ideal-gas and compressible orifice-flow physics as pure SI functions.
+
+Every function works element-wise on numpy arrays (or plain floats) and never
+returns NaN or Inf for finite, non-negative pressures and positive
+temperatures, including zero flow, equal pressures and zero pressure.
+
+Conventions: absolute pressures [Pa], temperatures [K], mass flow [kg/s],
+air as an ideal gas with ``R = 287.05`` J/(kg K) and ``GAMMA = 1.4``.
+
+References
+----------
+.. [1] Acarman, T., Ozguner, U., Hatipoglu, C., Igusky, A.-M., "Pneumatic
+   Brake System Modeling for Systems Analysis", SAE 2000-01-3414, 2000,
+   eqs. (1), (2), (8), (10), (11), (13).
+.. [2] Jobson, D. A., "On the flow of a compressible fluid through orifices",
+   Proc. IMechE 169, 767-772, 1955.
+.. [3] ISO 6358-1:2013, Pneumatic fluid power - Determination of flow-rate
+   characteristics of components using compressible fluids.
+.. [4] Anderson, B. W., The Analysis and Design of Pneumatic Systems, Wiley, 1967.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "R_AIR",
+    "GAMMA",
+    "CP_AIR",
+    "R_CRIT",
+    "LAMBDA1",
+    "LAMBDA2",
+    "B_LAM_DEFAULT",
+    "flow_function",
+    "normalized_flow",
+    "jobson_contraction",
+    "orifice_mass_flow",
+    "iso6358_mass_flow",
+    "isentropic_temperature",
+    "speed_of_sound",
+    "density",
+]
+
+R_AIR = 287.05
+"""Specific gas constant of dry air [J/(kg K)]."""
+
+GAMMA = 1.4
+"""Ratio of specific heats of air [-]."""
+
+CP_AIR = GAMMA * R_AIR / (GAMMA - 1.0)
+"""Specific heat at constant pressure of air, gamma R / (gamma - 1) [J/(kg K)]."""
+
+R_CRIT = (2.0 / (GAMMA + 1.0)) ** (GAMMA / (GAMMA - 1.0))
+"""Critical pressure ratio r_c = (2/(gamma+1))^(gamma/(gamma-1)) = 0.5283 [-]."""
+
+LAMBDA1 = math.sqrt(2.0 * GAMMA / (GAMMA - 1.0))
+"""Seed constant lambda1 = sqrt(2 gamma/(gamma-1)) = 2.6458 [-]."""
+
+LAMBDA2 = math.sqrt(GAMMA * (2.0 / (GAMMA + 1.0)) ** ((GAMMA + 1.0) / (GAMMA - 1.0)))
+"""Seed constant lambda2 = sqrt(gamma (2/(gamma+1))^((gamma+1)/(gamma-1))) = 0.6847 [-]."""
+
+B_LAM_DEFAULT = 0.999
+"""Default pressure ratio above which the orifice flow is taken as laminar (linear in dp)."""
+
+_F_CHOKED = LAMBDA2 / math.sqrt(2.0)  # f(r) on the choked branch, 0.4842
+
+
+def _f_subsonic(r):
+    """Subsonic branch of f(r), valid for r in [r_c, 1]; zero at r = 1."""
+    r = np.clip(r, 0.0, 1.0)
+    g = GAMMA
+    inner = g / (g - 1.0) * (r ** (2.0 / g) - r ** ((g + 1.0) / g))
+    return np.sqrt(np.maximum(inner, 0.0))
+
+
+def flow_function(r, b_lam=None):
+    """Compressible orifice flow function f(r) of the seed's eq. (2).
+
+    .. math::
+        f(r) = \\sqrt{\\tfrac{\\gamma}{\\gamma-1}(r^{2/\\gamma} - r^{(\\gamma+1)/\\gamma})},
+        \\quad r_c \\le r \\le 1 \\qquad
+        f(r) = \\sqrt{\\tfrac{\\gamma}{2}\\left(\\tfrac{2}{\\gamma+1}\\right)^{(\\gamma+1)/(\\gamma-1)}},
+        \\quad 0 \\le r < r_c
+
+    With ``b_lam`` given (a ratio in (r_c, 1)), the branch above ``b_lam`` is
+    replaced by the laminar line ``f(b_lam) (1 - r) / (1 - b_lam)``, matched in
+    value at ``b_lam``, so that df/dr stays finite at r = 1 (physics.md sec. 1).
+
+    Parameters
+    ----------
+    r : float or array
+        Pressure ratio downstream / upstream, in [0, 1] [-].
+    b_lam : float, optional
+        Laminar threshold ratio [-]. None gives the pure isentropic law.
+
+    Returns
+    -------
+    f : float or array
+        Flow function [-]; mdot = Cd a P_u sqrt(2/(R T_u)) f(r).
+
+    Examples
+    --------
+    Choked value and continuity at the critical ratio (Anderson 1967, ch. 2):
+
+    >>> round(float(flow_function(0.0)), 4), round(float(flow_function(R_CRIT)), 4)
+    (0.4842, 0.4842)
+    >>> float(flow_function(1.0))
+    0.0
+    """
+    r = np.asarray(r, dtype=float)
+    f = np.where(r < R_CRIT, _F_CHOKED, _f_subsonic(r))
+    if b_lam is not None:
+        b_lam = np.asarray(b_lam, dtype=float)
+        f_b = _f_subsonic(b_lam)
+        f = np.where(r > b_lam, f_b * (1.0 - np.minimum(r, 1.0)) / (1.0 - b_lam), f)
+    return f if f.ndim else float(f)
+
+
+def normalized_flow(r):
+    """Seed's normalized flow fraction F(r) in [0, 1] (eqs. 10-11).
+
+    ``F = (lambda1/lambda2) sqrt(r^(2/gamma) - r^((gamma+1)/gamma))`` subsonic,
+    ``F = 1`` choked; equal to ``f(r) / f(0)``.
+
+    Parameters
+    ----------
+    r : float or array
+        Pressure ratio downstream / upstream [-].
+
+    Returns
+    -------
+    F : float or array
+        Fraction of choked flow [-].
+
+    Examples
+    --------
+    >>> float(normalized_flow(0.2)), float(normalized_flow(1.0))
+    (1.0, 0.0)
+    """
+    f = np.asarray(flow_function(r)) / _F_CHOKED
+    return f if f.ndim else float(f)
+
+
+def _phi2(r):
+    """phi(r)^2 = (2 gamma/(gamma-1)) (r^(2/gamma) - r^((gamma+1)/gamma))."""
+    g = GAMMA
+    return 2.0 * g / (g - 1.0) * (r ** (2.0 / g) - r ** ((g + 1.0) / g))
+
+
+def jobson_contraction(r, ci=0.611):
+    """Jobson's (1955) contraction coefficient Cc(r) of a sharp-edged orifice.
+
+    With the force defect coefficient ``f_d = 1/Ci - 1/(2 Ci^2)``:
+
+    - r > r_c: ``Cc = [1 - sqrt(1 - 4 f_d r^(2/g) (1-r) / phi(r)^2)] / (2 f_d r^(1/g))``
+    - r <= r_c: ``b = (r_c - r) r_c^(1/g) / phi_c^2``,
+      ``Cc = [1 + b - sqrt((1+b)^2 - 4 f_d r_c^(2/g) (1-r) / phi_c^2)] / (2 f_d r_c^(1/g))``
+
+    with ``phi_c^2 = lambda2^2``. As r -> 1, (1 - r)/phi^2 -> 1/2 and Cc -> Ci;
+    that limit is used for r within 1e-6 of 1 (the 0/0 form).
+
+    Parameters
+    ----------
+    r : float or array
+        Pressure ratio downstream / upstream, in [0, 1] [-].
+    ci : float
+        Contraction coefficient for incompressible flow, in (0.5, 1] [-]
+        (0.611 for a sharp-edged orifice; values <= 0.5 give f_d <= 0).
+
+    Returns
+    -------
+    cc : float or array
+        Contraction coefficient [-].
+
+    Examples
+    --------
+    The published checks for Ci = 0.611 (physics.md sec. 2):
+
+    >>> [round(float(jobson_contraction(x)), 4) for x in (0.0, R_CRIT, 1.0)]
+    [0.8724, 0.7414, 0.611]
+    """
+    g = GAMMA
+    r = np.clip(np.asarray(r, dtype=float), 0.0, 1.0)
+    fd = 1.0 / ci - 1.0 / (2.0 * ci * ci)
+    # subsonic branch, with the exact limit (1-r)/phi^2 -> 1/2 near r = 1
+    near1 = r > 1.0 - 1e-6
+    rs = np.where(near1, 0.5, np.maximum(r, R_CRIT))
+    phi2 = _phi2(rs)
+    ratio = np.where(near1, 0.5, (1.0 - rs) / np.where(near1, 1.0, phi2))
+    rs = np.where(near1, 1.0, rs)
+    disc = np.maximum(1.0 - 4.0 * fd * rs ** (2.0 / g) * ratio, 0.0)
+    cc_sub = (1.0 - np.sqrt(disc)) / (2.0 * fd * rs ** (1.0 / g))
+    # choked branch
+    phic2 = LAMBDA2**2
+    rc = R_CRIT
+    b = (rc - np.minimum(r, rc)) * rc ** (1.0 / g) / phic2
+    disc_c = np.maximum((1.0 + b) ** 2 - 4.0 * fd * rc ** (2.0 / g) * (1.0 - np.minimum(r, rc)) / phic2, 0.0)
+    cc_ch = (1.0 + b - np.sqrt(disc_c)) / (2.0 * fd * rc ** (1.0 / g))
+    cc = np.where(r > rc, cc_sub, cc_ch)
+    return cc if cc.ndim else float(cc)
+
+
+def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
+    """Bidirectional isentropic orifice mass flow from side 1 to side 2.
+
+    .. math:: \\dot m = C_d a P_u \\sqrt{2/(R T_u)} f(P_d/P_u)
+
+    The upstream side u is whichever has the higher pressure; the result is
+    positive from 1 to 2 and negative for reverse flow. Near equal pressures the
+    laminar branch of :func:`flow_function` keeps the flow linear in p1 - p2.
+    Zero pressures on both sides give zero flow.
+
+    Parameters
+    ----------
+    p1, p2 : float or array
+        Absolute pressures on side 1 and side 2 [Pa].
+    T1, T2 : float or array
+        Gas temperatures on side 1 and side 2 [K]; the upstream one is used.
+    cda : float or array
+        Effective area Cd * a [m^2], >= 0.
+    b_lam : float or None
+        Laminar threshold pressure ratio [-].
+
+    Returns
+    -------
+    mdot : float or array
+        Mass flow from 1 to 2 [kg/s].
+
+    Examples
+    --------
+    Choked flow of air at 951 kPa, 298 K through Cd a = 16 mm^2 to atmosphere
+    (Anderson 1967, eq. 2.32 form: 0.0404 P_u Cd a / sqrt(T_u)):
+
+    >>> round(float(orifice_mass_flow(951e3, 298.0, 101325.0, 293.15, 16e-6)), 5)
+    0.03562
+    """
+    p1 = np.asarray(p1, dtype=float)
+    p2 = np.asarray(p2, dtype=float)
+    fwd = p1 >= p2
+    pu = np.maximum(np.where(fwd, p1, p2), 0.0)
+    pd = np.maximum(np.where(fwd, p2, p1), 0.0)
+    Tu = np.where(fwd, T1, T2)
+    r = pd / np.where(pu > 0.0, pu, 1.0)
+    f = flow_function(r, b_lam)
+    m = cda * pu * np.sqrt(2.0 / (R_AIR * Tu)) * f
+    m = np.where(fwd, m, -m)
+    return m if m.ndim else float(m)
+
+
+def iso6358_mass_flow(p_u, T_u, p_d, C, b, rho0=1.185, T0=293.15):
+    """ISO 6358 mass flow through a component from its sonic conductance.
+
+    ``mdot = C rho0 P_u sqrt(T0/T_u)`` for r <= b, times
+    ``sqrt(1 - ((r - b)/(1 - b))^2)`` for r > b (one direction, P_u >= P_d).
+
+    Parameters
+    ----------
+    p_u, p_d : float or array
+        Upstream and downstream absolute pressure [Pa], p_d <= p_u.
+    T_u : float or array
+        Upstream temperature [K].
+    C : float
+        Sonic conductance [m^3/(s Pa)].
+    b : float
+        Critical pressure ratio [-].
+    rho0 : float
+        Reference density, ANR [kg/m^3].
+    T0 : float
+        Reference temperature, ANR [K].
+
+    Returns
+    -------
+    mdot : float or array
+        Mass flow [kg/s].
+
+    Examples
+    --------
+    >>> C = 1e-8   # 1 dm^3/(s bar)
+    >>> round(float(iso6358_mass_flow(600e3, 293.15, 100e3, C, 0.3)) * 1e3, 4)
+    7.11
+    """
+    r = np.clip(np.asarray(p_d, float) / np.maximum(np.asarray(p_u, float), 1e-300), 0.0, 1.0)
+    choked = C * rho0 * p_u * np.sqrt(T0 / np.asarray(T_u, float))
+    x = np.clip((r - b) / (1.0 - b), 0.0, 1.0)
+    m = np.where(r <= b, choked, choked * np.sqrt(1.0 - x * x))
+    return m if np.ndim(m) else float(m)
+
+
+def isentropic_temperature(p, p0, T0):
+    """Temperature of gas compressed or expanded isentropically (seed eq. 13).
+
+    .. math:: T = T_0 (P/P_0)^{(\\gamma-1)/\\gamma}
+
+    Parameters
+    ----------
+    p : float or array
+        Pressure [Pa] (negative values are treated as zero).
+    p0 : float or array
+        Reference (initial) pressure [Pa].
+    T0 : float or array
+        Reference (initial) temperature [K].
+
+    Returns
+    -------
+    T : float or array
+        Temperature [K].
+
+    Examples
+    --------
+    Air at 298 K compressed from 101.325 kPa to 951 kPa:
+
+    >>> round(float(isentropic_temperature(951e3, 101325.0, 298.0)), 1)
+    565.0
+    """
+    T = T0 * (np.maximum(p, 0.0) / p0) ** ((GAMMA - 1.0) / GAMMA)
+    return T if np.ndim(T) else float(T)
+
+
+def speed_of_sound(T):
+    """Speed of sound in air, c = sqrt(gamma R T) [m/s].
+
+    Parameters
+    ----------
+    T : float or array
+        Temperature [K].
+
+    Examples
+    --------
+    >>> round(speed_of_sound(298.0), 1)
+    346.1
+    """
+    c = np.sqrt(GAMMA * R_AIR * np.asarray(T, float))
+    return c if np.ndim(c) else float(c)
+
+
+def density(p, T):
+    """Ideal-gas density rho = P / (R T) [kg/m^3].
+
+    Parameters
+    ----------
+    p : float or array
+        Absolute pressure [Pa].
+    T : float or array
+        Temperature [K].
+
+    Examples
+    --------
+    >>> round(density(101325.0, 293.15), 4)
+    1.2041
+    """
+    rho = np.asarray(p, float) / (R_AIR * np.asarray(T, float))
+    return rho if np.ndim(rho) else float(rho)
+
+
+THERMAL_MODES = ("isothermal", "isentropic", "adiabatic")
+"""Thermal models of a control volume (physics.md section 4)."""
+
+
+def volume_pressure_rate(mode, p, T, V, dVdt, mdot_in, H_in):
+    """dP/dt of a control volume for the three thermal models.
+
+    - ``isothermal``: ``dP/dt = (R T mdot - P dV/dt) / V``
+    - ``isentropic`` (seed eq. 6/9): ``dP/dt = gamma (R T mdot - P dV/dt) / V``
+    - ``adiabatic`` (energy balance): ``dP/dt = ((gamma-1) H - gamma P dV/dt) / V``,
+      where ``H = cp (sum mdot_in T_source - mdot_out T)`` is the net enthalpy inflow.
+
+    Parameters
+    ----------
+    mode : str
+        One of :data:`THERMAL_MODES`.
+    p : array
+        Pressure [Pa].
+    T : array
+        Gas temperature [K].
+    V : array
+        Volume [m^3].
+    dVdt : array
+        Rate of change of the volume [m^3/s].
+    mdot_in : array
+        Net mass inflow [kg/s].
+    H_in : array
+        Net enthalpy inflow [W] (used by ``adiabatic`` only).
+
+    Returns
+    -------
+    dpdt : array
+        [Pa/s]
+
+    Examples
+    --------
+    Filling 1 L at 293.15 K with 1 g/s: isothermal 84.1 kPa/s, isentropic 1.4 times that:
+
+    >>> a = volume_pressure_rate("isothermal", 1e5, 293.15, 1e-3, 0.0, 1e-3, 0.0)
+    >>> b = volume_pressure_rate("isentropic", 1e5, 293.15, 1e-3, 0.0, 1e-3, 0.0)
+    >>> round(a), round(b / a, 6)
+    (84150, 1.4)
+    """
+    if mode == "adiabatic":
+        return ((GAMMA - 1.0) * H_in - GAMMA * p * dVdt) / V
+    k = GAMMA if mode == "isentropic" else 1.0
+    return k * (R_AIR * T * mdot_in - p * dVdt) / V

@@ -1,0 +1,246 @@
+"""The network: a graph of typed components joined port to port.
+
+The graph (a :class:`networkx.MultiGraph`) has one node per component and one
+edge per connection, with the two port names on the edge. A *pressure node* is
+a volume port together with the flow ports connected to it.
+"""
+
+from __future__ import annotations
+
+import difflib
+from typing import Any, Iterable
+
+import networkx as nx
+
+from .component import Component, Port
+from .errors import NetworkError
+
+__all__ = ["Network"]
+
+
+def _suggest(name: str, options: Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(options), n=3)
+    return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+
+
+class Network:
+    """A pneumatic network of components.
+
+    Parameters
+    ----------
+    name : str
+        Name of the network (used in messages, plots and files).
+
+    Examples
+    --------
+    >>> import netsim
+    >>> from components import Reservoir, Orifice, Atmosphere
+    >>> net = netsim.Network("rig")
+    >>> _ = net.add(Reservoir("tank", volume=20e-3, pressure=951e3, temperature=298.0))
+    >>> _ = net.add(Orifice("hole", area=20e-6))
+    >>> _ = net.add(Atmosphere("atm"))
+    >>> net.connect("tank.port", "hole.a"); net.connect("hole.b", "atm.port")
+    >>> net.state_names
+    ('tank.p',)
+    """
+
+    def __init__(self, name: str = "network"):
+        if not isinstance(name, str) or not name:
+            raise NetworkError(f"network name must be a non-empty string, not {name!r}")
+        self.name = name
+        self.graph = nx.MultiGraph()
+        self._components: dict[str, Component] = {}
+        self._assembly = None
+
+    # ------------------------------------------------------------ building
+    def add(self, component: Component) -> Component:
+        """Add a component; returns it. Names must be unique."""
+        if not isinstance(component, Component):
+            raise NetworkError(
+                f"network {self.name!r}: add() takes a component, not {type(component).__name__}"
+            )
+        if component.name in self._components:
+            raise NetworkError(f"network {self.name!r} already has a component named {component.name!r}")
+        self._components[component.name] = component
+        self.graph.add_node(component.name, component=component)
+        self._assembly = None
+        return component
+
+    def _port(self, ref: Any) -> Port:
+        if isinstance(ref, Port):
+            comp = self._components.get(ref.component.name)
+            if comp is not ref.component:
+                raise NetworkError(
+                    f"network {self.name!r}: port {ref.path} belongs to a component not added to this network"
+                )
+            return ref
+        if not isinstance(ref, str) or ref.count(".") != 1:
+            raise NetworkError(
+                f"network {self.name!r}: a port is 'component.port' or a Port object, not {ref!r}"
+            )
+        cname, pname = ref.split(".")
+        if cname not in self._components:
+            raise NetworkError(
+                f"network {self.name!r}: no component named {cname!r} (in {ref!r})" + _suggest(cname, self._components)
+            )
+        return self._components[cname].port(pname)
+
+    def connections(self, port: Port) -> list[Port]:
+        """The ports joined to ``port``."""
+        out = []
+        for _, other, data in self.graph.edges(port.component.name, data=True):
+            for a, b in (data["ends"], data["ends"][::-1]):
+                if a == port.path:
+                    out.append(self._port(b))
+        return out
+
+    def connect(self, a: Any, b: Any) -> None:
+        """Join two ports, given as ``"component.port"`` strings or Port objects.
+
+        A flow port joins exactly one volume port; a volume port takes any number
+        of flow ports. Two flow ports need a volume between them (for example a
+        small ``Reservoir`` as junction); two volume ports need a flow element.
+        """
+        pa, pb = self._port(a), self._port(b)
+        if pa.component is pb.component:
+            raise NetworkError(f"network {self.name!r}: cannot connect {pa} to a port of the same component ({pb})")
+        if pa.kind == "flow" and pb.kind == "flow":
+            raise NetworkError(
+                f"network {self.name!r}: {pa} and {pb} are both flow ports; put a volume between them "
+                f"(for example a Reservoir used as a junction volume)"
+            )
+        if pa.kind == "volume" and pb.kind == "volume":
+            raise NetworkError(
+                f"network {self.name!r}: {pa} and {pb} are both volume ports (each owns a pressure); "
+                f"join them through a flow element such as an Orifice"
+            )
+        for p in (pa, pb):
+            if p.kind == "flow" and self.connections(p):
+                other = self.connections(p)[0]
+                raise NetworkError(
+                    f"network {self.name!r}: flow port {p} is already connected to {other}; "
+                    f"a flow port joins exactly one volume port"
+                )
+        self.graph.add_edge(pa.component.name, pb.component.name, ends=(pa.path, pb.path))
+        self._assembly = None
+
+    # ------------------------------------------------------------- queries
+    @property
+    def components(self) -> dict[str, Component]:
+        """Components by name (a copy)."""
+        return dict(self._components)
+
+    def __getitem__(self, name: str) -> Component:
+        try:
+            return self._components[name]
+        except KeyError:
+            raise NetworkError(
+                f"network {self.name!r}: no component named {name!r}" + _suggest(name, self._components)
+            ) from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._components
+
+    def __iter__(self):
+        return iter(self._components.values())
+
+    def __len__(self) -> int:
+        return len(self._components)
+
+    def __repr__(self) -> str:
+        return f"<Network {self.name!r}: {len(self)} components, {self.graph.number_of_edges()} connections>"
+
+    def validate(self) -> None:
+        """Raise :class:`NetworkError` listing every unconnected port."""
+        if not self._components:
+            raise NetworkError(f"network {self.name!r} has no components")
+        missing = []
+        for comp in self._components.values():
+            for spec in comp.ports:
+                if not self.connections(comp.port(spec.name)):
+                    missing.append(f"{comp.name}.{spec.name} ({type(comp).__name__} {spec.kind} port)")
+        if missing:
+            raise NetworkError(f"network {self.name!r}: unconnected port(s): " + ", ".join(missing))
+
+    def assemble(self):
+        """The assembled model (cached until the network changes)."""
+        from .assembly import Assembly
+
+        if self._assembly is None:
+            self.validate()
+            self._assembly = Assembly(self)
+        return self._assembly
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        return self.assemble().state_names
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return self.assemble().input_names
+
+    # ----------------------------------------------------------- simulation
+    def simulate(
+        self,
+        t_end: float,
+        output_step: float = 1e-3,
+        inputs: dict[str, Any] | None = None,
+        rtol: float = 1e-6,
+        atol: float = 1e-6,
+        method: str = "BDF",
+        initial: Any = None,
+        t_start: float = 0.0,
+        max_step: float | None = None,
+        breakpoints: Iterable[float] = (),
+    ):
+        """Integrate the network from ``t_start`` to ``t_end``.
+
+        Parameters
+        ----------
+        t_end : float
+            End time [s], greater than ``t_start``.
+        output_step : float
+            Spacing of the stored samples [s].
+        inputs : dict, optional
+            ``{"component.input": value}``, value a number, a callable ``f(t)`` or a
+            :mod:`netsim.signals` signal. Inputs not given keep their defaults.
+        rtol : float
+            Relative tolerance of the integrator.
+        atol : float
+            Absolute tolerance, *relative to each state's nominal scale*: the
+            absolute tolerance of a pressure state is ``atol * 1e5`` Pa, of a
+            piston position ``atol * 1e-2`` m (see ``Assembly.state_scale``).
+        method : str
+            scipy integrator: ``"BDF"`` (default, sparse Jacobian), ``"Radau"``
+            or ``"LSODA"``.
+        initial : dict or array, optional
+            Initial state: an array in ``state_names`` order or a dict of
+            ``{"component.state": value}`` overriding the components' own.
+        t_start : float
+            Start time [s].
+        max_step : float, optional
+            Largest integrator step [s].
+        breakpoints : iterable of float
+            Extra times where the integrator must stop and restart (for inputs
+            given as callables with known discontinuities).
+
+        Returns
+        -------
+        netsim.Result
+        """
+        from .solver import simulate
+
+        return simulate(
+            self.assemble(),
+            t_end=t_end,
+            output_step=output_step,
+            inputs=inputs,
+            rtol=rtol,
+            atol=atol,
+            method=method,
+            initial=initial,
+            t_start=t_start,
+            max_step=max_step,
+            breakpoints=breakpoints,
+        )
+

@@ -1,0 +1,151 @@
+"""Simulation results: named signals over time, export and plots."""
+
+from __future__ import annotations
+
+import csv
+from typing import Iterable
+
+import numpy as np
+
+from .errors import NetworkError
+
+__all__ = ["Result"]
+
+# display conversions for plots: SI unit -> (label, factor, offset)
+_DISPLAY = {
+    "Pa": ("kPa", 1e-3),
+    "m^3": ("L", 1e3),
+    "kg/s": ("g/s", 1e3),
+    "kg": ("g", 1e3),
+    "m": ("mm", 1e3),
+}
+
+
+class Result:
+    """Time series of every named signal of a run (states, variables, inputs).
+
+    ``res["tank.p"]`` is an array over ``res.time``; ``res.names`` lists all
+    signals, ``res.units[name]`` their SI units. ``res.stats`` holds solver
+    counts (``nfev``, ``njev``, ``nlu``, ``segments``, ``wall_time``).
+    """
+
+    def __init__(self, time, data, units, network="", stats=None, states=None, state_names=()):
+        self.time = np.asarray(time, dtype=float)
+        self._data = dict(data)
+        self.units = dict(units)
+        self.units.setdefault("time", "s")
+        self.network = network
+        self.stats = dict(stats or {})
+        self._states = states
+        self.state_names = tuple(state_names)
+
+    @property
+    def names(self) -> list[str]:
+        """All signal names, ``"component.variable"``."""
+        return list(self._data)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        try:
+            return self._data[name]
+        except KeyError:
+            from .network import _suggest
+
+            raise NetworkError(
+                f"result of {self.network!r} has no signal {name!r}" + _suggest(name, self._data)
+            ) from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._data
+
+    def __repr__(self) -> str:
+        return f"<Result {self.network!r}: {len(self.time)} samples to t = {self.time[-1]:g} s, {len(self._data)} signals>"
+
+    def final(self, name: str) -> float:
+        """The last value of a signal."""
+        return float(self[name][-1])
+
+    def at(self, name: str, t: float) -> float:
+        """A signal linearly interpolated at time ``t`` [s]."""
+        return float(np.interp(t, self.time, self[name]))
+
+    def crossing(self, name: str, level: float, direction: str = "rising") -> float:
+        """First time [s] a signal crosses ``level`` (linear interpolation between
+        samples), ``direction`` ``"rising"`` or ``"falling"``; NaN if never."""
+        y = self[name]
+        if direction == "rising":
+            hit = np.flatnonzero(y >= level)
+        elif direction == "falling":
+            hit = np.flatnonzero(y <= level)
+        else:
+            raise ValueError("direction must be 'rising' or 'falling'")
+        if not hit.size:
+            return float("nan")
+        i = hit[0]
+        if i == 0:
+            return float(self.time[0])
+        y0, y1 = y[i - 1], y[i]
+        return float(self.time[i - 1] + (level - y0) / (y1 - y0) * (self.time[i] - self.time[i - 1]))
+
+    # ------------------------------------------------------------- export
+    def to_csv(self, path, names: Iterable[str] | None = None) -> None:
+        """Write ``time`` and the signals (all by default) to a CSV file; the
+        header carries the units, ``tank.p [Pa]``."""
+        names = list(self.names if names is None else names)
+        cols = [self.time] + [self[n] for n in names]
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["time [s]"] + [f"{n} [{self.units.get(n, '')}]" for n in names])
+            for row in np.column_stack(cols):
+                w.writerow([repr(float(v)) for v in row])
+
+    def to_dataframe(self):
+        """A pandas DataFrame indexed by time (pandas is the ``[pandas]`` extra)."""
+        try:
+            import pandas as pd
+        except ImportError:  # pragma: no cover
+            raise ImportError("to_dataframe() needs pandas: pip install 'netsim[pandas]'") from None
+        df = pd.DataFrame({n: self._data[n] for n in self.names}, index=pd.Index(self.time, name="time"))
+        df.attrs["units"] = dict(self.units)
+        return df
+
+    def plot(self, names: Iterable[str] | str | None = None, ax=None, path=None, title=None):
+        """Plot signals against time, one axis per unit, in display units
+        (kPa, mm, g/s). Returns the matplotlib figure; saves it when ``path``."""
+        import matplotlib
+
+        if path is not None and ax is None:
+            matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+
+        if names is None:
+            names = [n for n in self.names if self.units.get(n) == "Pa"]
+        elif isinstance(names, str):
+            names = [names]
+        names = list(names)
+        for n in names:
+            self[n]
+        by_unit: dict[str, list[str]] = {}
+        for n in names:
+            by_unit.setdefault(self.units.get(n, ""), []).append(n)
+        if ax is not None:
+            axes = [ax] * len(by_unit)
+            fig = ax.figure
+        else:
+            fig, axes = plt.subplots(len(by_unit), 1, sharex=True, squeeze=False,
+                                     figsize=(8, 2.8 * len(by_unit) + 0.6))
+            axes = list(axes[:, 0])
+        for axis, (unit, group) in zip(axes, by_unit.items()):
+            label, k = _DISPLAY.get(unit, (unit, 1.0))
+            for n in group:
+                axis.plot(self.time, self[n] * k, label=n)
+            axis.set_ylabel(f"[{label}]" if label else "")
+            axis.grid(True, alpha=0.3)
+            axis.legend(loc="best", fontsize="small")
+        axes[-1].set_xlabel("time [s]")
+        fig.suptitle(title or f"{self.network}")
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=120)
+        return fig

@@ -1,0 +1,200 @@
+"""Time integration of an assembled network.
+
+The run is split into segments at every breakpoint of every input signal;
+each segment is one stiff integration (scipy ``solve_ivp``, BDF by default,
+with the graph's Jacobian sparsity so finite-difference Jacobians cost a few
+grouped right-hand-side calls). Piecewise-constant inputs are evaluated once
+per segment; ramps and callables at every call.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .errors import InputError, NetsimError, SolverError
+from .results import Result
+from .signals import as_signal
+
+__all__ = ["simulate"]
+
+_METHODS = ("BDF", "Radau", "LSODA")
+
+
+def _positive(value, what, allow_zero=False):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be a number, not {value!r}") from None
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise InputError(f"{what} must be a finite {'non-negative' if allow_zero else 'positive'} number, not {value!r}")
+    return v
+
+
+def _check_levels(asm, name, sig):
+    spec = asm.input_specs[asm.input_index[name]]
+    levels = sig.levels()
+    if levels is None:
+        return
+    for v in levels:
+        if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
+            raise InputError(f"input {name!r}: value {v:g} is not one of {list(spec.values)}")
+        if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
+            raise InputError(f"input {name!r}: value {v:g} {spec.unit} is outside {list(spec.bounds)}")
+
+
+def _signals(asm, inputs):
+    if inputs is None:
+        return {}
+    if not isinstance(inputs, dict):
+        raise InputError(f"inputs must be a dict {{'component.input': signal}}, not {type(inputs).__name__}")
+    out = {}
+    for name, value in inputs.items():
+        if name not in asm.input_index:
+            from .network import _suggest
+
+            known = ", ".join(asm.input_names) or "none"
+            raise InputError(
+                f"inputs: {name!r} is not an input of network {asm.network.name!r} (inputs: {known})"
+                + _suggest(str(name), asm.input_names)
+            )
+        sig = as_signal(value, name=f"input {name!r}")
+        _check_levels(asm, name, sig)
+        out[name] = sig
+    return out
+
+
+def _diagnose(asm, t, x, u):
+    """Say which states are non-finite or changing fastest at the failure."""
+    try:
+        with np.errstate(all="ignore"):
+            dx = asm.evaluate(x, u)
+    except Exception as exc:  # pragma: no cover - diagnosis must not mask the failure
+        return f"the right-hand side raised {exc!r}"
+    bad = [asm.state_names[i] for i in np.flatnonzero(~np.isfinite(x) | ~np.isfinite(dx))]
+    if bad:
+        return "non-finite state or derivative in " + ", ".join(bad[:6])
+    rate = np.abs(dx) / asm.state_scale
+    order = np.argsort(rate)[::-1][:3]
+    parts = [f"{asm.state_names[i]} = {x[i]:.6g} {asm.state_units[i]} (rate {dx[i]:.3g}/s)" for i in order]
+    return "fastest states: " + "; ".join(parts) + " - likely a parameter making the model too stiff or unstable"
+
+
+def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="BDF",
+             initial=None, t_start=0.0, max_step=None, breakpoints=()):
+    """Integrate ``asm`` (an :class:`~netsim.assembly.Assembly`); see
+    :meth:`netsim.Network.simulate` for the parameters."""
+    t0 = float(t_start)
+    if not math.isfinite(t0):
+        raise InputError(f"t_start must be finite, not {t_start!r}")
+    t1 = _positive(t_end, "t_end")
+    if not t1 > t0:
+        raise InputError(f"t_end ({t_end}) must be greater than t_start ({t_start})")
+    dt = _positive(output_step, "output_step")
+    if dt > t1 - t0:
+        raise InputError(f"output_step ({output_step}) is longer than the run ({t1 - t0} s)")
+    rtol = _positive(rtol, "rtol")
+    atol = _positive(atol, "atol")
+    if method not in _METHODS:
+        raise InputError(f"method must be one of {_METHODS}, not {method!r}")
+    max_step = np.inf if max_step is None else _positive(max_step, "max_step")
+    sigs = _signals(asm, inputs)
+    x = asm.initial(initial)
+
+    # output grid and segment boundaries
+    n_out = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
+    grid = t0 + dt * np.arange(n_out)
+    if grid[-1] < t1 - 1e-12 * max(1.0, t1):
+        grid = np.append(grid, t1)
+    bps = set()
+    for s in sigs.values():
+        bps.update(s.breakpoints(t0, t1))
+    for b in breakpoints:
+        b = float(b)
+        if t0 < b < t1:
+            bps.add(b)
+    edges = [t0] + sorted(bps) + [t1]
+
+    u_base = asm.u0.copy()
+    const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
+    var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
+    atol_vec = atol * asm.state_scale
+    kw = dict(rtol=rtol, atol=atol_vec, max_step=max_step)
+    if method in ("BDF", "Radau") and asm.n_states:
+        kw["jac_sparsity"] = asm.jac_sparsity
+
+    ys, ts = [], []
+    stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": len(edges) - 1}
+    wall = _time.perf_counter()
+    nfev0 = asm.nfev
+    for a, b in zip(edges[:-1], edges[1:]):
+        u = u_base.copy()
+        for i, s in const_idx:
+            u[i] = s(a)
+        if var_idx:
+            def fun(t, y, u=u):
+                for i, s in var_idx:
+                    u[i] = s(t)
+                return asm.rhs(t, y, u)
+        else:
+            def fun(t, y, u=u):
+                return asm.rhs(t, y, u)
+        last = b == t1
+        mask = (grid >= a) & ((grid <= b) if last else (grid < b))
+        t_eval = grid[mask]
+        if not t_eval.size or t_eval[-1] < b:
+            t_eval_run = np.append(t_eval, b)
+        else:
+            t_eval_run = t_eval
+        if asm.n_states == 0:
+            ts.append(t_eval)
+            ys.append(np.repeat(x[None, :], t_eval.size, axis=0))
+            continue
+        with np.errstate(all="ignore"):
+            try:
+                sol = solve_ivp(fun, (a, b), x, method=method, t_eval=t_eval_run, **kw)
+            except NetsimError:
+                raise
+            except Exception as exc:
+                raise SolverError(
+                    f"network {asm.network.name!r}: integration failed in [{a:.6g}, {b:.6g}] s: {exc}"
+                ) from exc
+        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+            tf = float(sol.t[-1]) if sol.t.size else a
+            xf = sol.y[:, -1] if sol.t.size else x
+            raise SolverError(
+                f"network {asm.network.name!r}: integrator {method} failed at t = {tf:.6g} s "
+                f"(segment [{a:.6g}, {b:.6g}] s): {sol.message}; {_diagnose(asm, tf, xf, u)}"
+            )
+        stats["nfev"] += sol.nfev
+        stats["njev"] += sol.njev
+        stats["nlu"] += sol.nlu
+        x = sol.y[:, -1].copy()
+        keep = slice(None) if t_eval_run is t_eval else slice(0, -1)
+        ts.append(sol.t[keep])
+        ys.append(sol.y[:, keep].T)
+    stats["wall_time"] = _time.perf_counter() - wall
+    stats["rhs_calls"] = asm.nfev - nfev0
+
+    time = np.concatenate(ts)
+    X = np.concatenate(ys, axis=0)
+    U = np.repeat(u_base[None, :], time.size, axis=0)
+    for n, s in sigs.items():
+        U[:, asm.input_index[n]] = s.evaluate(time)
+    with np.errstate(all="ignore"):
+        _, outs = asm.evaluate(X, U, want_outputs=True)
+    data = {name: X[:, i] for i, name in enumerate(asm.state_names)}
+    data.update(outs)
+    for i, name in enumerate(asm.input_names):
+        data[name] = U[:, i]
+    bad = [k for k, v in data.items() if not np.all(np.isfinite(v))]
+    if bad:
+        raise SolverError(f"network {asm.network.name!r}: non-finite values in {', '.join(bad[:8])}")
+    units = dict(zip(asm.state_names, asm.state_units))
+    units.update(zip(asm.variable_names, asm.variable_units))
+    units.update((n, s.unit) for n, s in zip(asm.input_names, asm.input_specs))
+    return Result(time=time, data=data, units=units, network=asm.network.name, stats=stats,
+                  states=X, state_names=asm.state_names)
