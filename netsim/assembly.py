@@ -97,7 +97,7 @@ class Assembly:
         for c in comps:
             for spec in c.ports:
                 if spec.kind == "flow":
-                    (other,) = network.connections(c.port(spec.name))
+                    (other,) = network.connections(c.get_port(spec.name))
                     node_of[f"{c.name}.{spec.name}"] = node_of[other.path]
         self.n_nodes = len(self.node_names)
 

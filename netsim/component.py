@@ -230,7 +230,7 @@ class Component:
 
         raise NetworkError(f"{type(self).__name__} {self.name!r} has no port {name!r} (ports: {known})")
 
-    def port(self, name: str) -> Port:
+    def get_port(self, name: str) -> Port:
         self.port_spec(name)
         return Port(self, name)
 

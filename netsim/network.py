@@ -83,7 +83,7 @@ class Network:
             raise NetworkError(
                 f"network {self.name!r}: no component named {cname!r} (in {ref!r})" + _suggest(cname, self._components)
             )
-        return self._components[cname].port(pname)
+        return self._components[cname].get_port(pname)
 
     def connections(self, port: Port) -> list[Port]:
         """The ports joined to ``port``."""
@@ -157,7 +157,7 @@ class Network:
         missing = []
         for comp in self._components.values():
             for spec in comp.ports:
-                if not self.connections(comp.port(spec.name)):
+                if not self.connections(comp.get_port(spec.name)):
                     missing.append(f"{comp.name}.{spec.name} ({type(comp).__name__} {spec.kind} port)")
         if missing:
             raise NetworkError(f"network {self.name!r}: unconnected port(s): " + ", ".join(missing))

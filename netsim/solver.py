@@ -46,6 +46,26 @@ def _check_levels(asm, name, sig):
             raise InputError(f"input {name!r}: value {v:g} {spec.unit} is outside {list(spec.bounds)}")
 
 
+def _checked_rhs(asm, t, y, u, where):
+    dx = asm.rhs(t, y, u)
+    where[0] = t
+    if not np.isfinite(dx).all():
+        raise SolverError(
+            f"network {asm.network.name!r}: non-finite derivative at t = {t:.6g} s; {_diagnose(asm, t, y, u)}")
+    return dx
+
+
+def _check_values(asm, u, idx, t):
+    """Check callable inputs against their declared levels or bounds at run time."""
+    for i in idx:
+        spec, v = asm.input_specs[i], u[i]
+        if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
+            raise InputError(f"input {asm.input_names[i]!r}: value {v:g} at t = {t:.6g} s is not one of {list(spec.values)}")
+        if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
+            raise InputError(f"input {asm.input_names[i]!r}: value {v:g} {spec.unit} at t = {t:.6g} s "
+                             f"is outside {list(spec.bounds)}")
+
+
 def _signals(asm, inputs):
     if inputs is None:
         return {}
@@ -121,6 +141,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     u_base = asm.u0.copy()
     const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
     var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
+    checked = [i for i, _ in var_idx if asm.input_specs[i].values is not None or asm.input_specs[i].bounds is not None]
     atol_vec = atol * asm.state_scale
     kw = dict(rtol=rtol, atol=atol_vec, max_step=max_step)
     if method in ("BDF", "Radau") and asm.n_states:
@@ -130,6 +151,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": len(edges) - 1}
     wall = _time.perf_counter()
     nfev0 = asm.nfev
+    where = [t0]
     for a, b in zip(edges[:-1], edges[1:]):
         u = u_base.copy()
         for i, s in const_idx:
@@ -137,11 +159,16 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
         if var_idx:
             def fun(t, y, u=u):
                 for i, s in var_idx:
-                    u[i] = s(t)
-                return asm.rhs(t, y, u)
+                    v = s(t)
+                    if not math.isfinite(v):
+                        raise InputError(f"input {asm.input_names[i]!r} is {v} at t = {t:.6g} s")
+                    u[i] = v
+                if checked:
+                    _check_values(asm, u, checked, t)
+                return _checked_rhs(asm, t, y, u, where)
         else:
             def fun(t, y, u=u):
-                return asm.rhs(t, y, u)
+                return _checked_rhs(asm, t, y, u, where)
         last = b == t1
         mask = (grid >= a) & ((grid <= b) if last else (grid < b))
         t_eval = grid[mask]
@@ -160,7 +187,8 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
                 raise
             except Exception as exc:
                 raise SolverError(
-                    f"network {asm.network.name!r}: integration failed in [{a:.6g}, {b:.6g}] s: {exc}"
+                    f"network {asm.network.name!r}: integration failed near t = {where[0]:.6g} s "
+                    f"(segment [{a:.6g}, {b:.6g}] s): {exc}"
                 ) from exc
         if sol.status != 0 or not np.all(np.isfinite(sol.y)):
             tf = float(sol.t[-1]) if sol.t.size else a
