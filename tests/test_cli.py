@@ -1,0 +1,45 @@
+"""The command line, as the README documents it."""
+
+import subprocess
+import sys
+
+import pytest
+
+from netsim.cli import main
+
+
+def test_run_seed_rig_writes_files(tmp_path, capsys):
+    png, csv = tmp_path / "out.png", tmp_path / "out.csv"
+    assert main(["run", "seed_rig", "--scenario", "full-apply", "--plot", str(png), "--csv", str(csv)]) == 0
+    out = capsys.readouterr().out
+    assert "chamber.p" in out and "t to 60 psig" in out and "951.0" in out
+    assert png.stat().st_size > 5000
+    assert csv.read_text().splitlines()[0].startswith("time [s],")
+
+
+def test_run_layout_file(tmp_path, capsys):
+    f = tmp_path / "my_layout.py"
+    f.write_text(
+        "import netsim\n"
+        "from components import Reservoir, Orifice, Atmosphere\n"
+        "def build():\n"
+        "    net = netsim.Network('mine')\n"
+        "    net.add(Reservoir('t', volume=1e-3, pressure=5e5))\n"
+        "    net.add(Orifice('o', area=1e-6)); net.add(Atmosphere('a'))\n"
+        "    net.connect('t.port', 'o.a'); net.connect('o.b', 'a.port')\n"
+        "    return net\n")
+    assert main(["run", str(f), "--t-end", "0.2"]) == 0
+    assert "t.p" in capsys.readouterr().out
+
+
+def test_errors_are_clear(capsys):
+    assert main(["run", "no_such_layout"]) == 2
+    assert "no layout 'no_such_layout'; available: seed_rig" in capsys.readouterr().err
+    assert main(["run", "seed_rig", "--scenario", "nope"]) == 2
+    assert "has no scenario 'nope'" in capsys.readouterr().err
+
+
+def test_help_lists_commands():
+    out = subprocess.run([sys.executable, "-m", "netsim.cli", "--help"], capture_output=True, text=True).stdout
+    assert "run" in out and "list" in out
+    assert main(["list"]) == 0
