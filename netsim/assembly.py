@@ -90,12 +90,12 @@ class Assembly:
         node_of: dict[str, int] = {}
         self.node_names: list[str] = []
         for c in comps:
-            for spec in c.ports:
+            for spec in c.port_specs():
                 if spec.kind == "volume":
                     node_of[f"{c.name}.{spec.name}"] = len(self.node_names)
                     self.node_names.append(f"{c.name}.{spec.name}")
         for c in comps:
-            for spec in c.ports:
+            for spec in c.port_specs():
                 if spec.kind == "flow":
                     (other,) = network.connections(c.get_port(spec.name))
                     node_of[f"{c.name}.{spec.name}"] = node_of[other.path]
@@ -107,7 +107,7 @@ class Assembly:
         pos = 0
         for g in self.groups:
             sl = []
-            for spec in g.cls.ports:
+            for spec in g.port_specs:
                 idx = np.array([node_of[f"{c.name}.{spec.name}"] for c in g.components], dtype=np.intp)
                 g.port_nodes[spec.name] = idx
                 if spec.kind == "flow":
@@ -121,7 +121,7 @@ class Assembly:
         self._flow_matrix = sp.csr_matrix(
             (np.ones(pos), (self._flow_nodes, np.arange(pos))), shape=(self.n_nodes, pos)
         )
-        self._volume_groups = [g for g in self.groups if any(s.kind == "volume" for s in g.cls.ports)]
+        self._volume_groups = [g for g in self.groups if any(s.kind == "volume" for s in g.port_specs)]
         self._state_groups = [g for g in self.groups if g.state_names]
 
         # --- inputs
@@ -221,7 +221,7 @@ class Assembly:
             P, T = port_PT[id(g)]
             m, H = {}, {}
             fp = flow_pos.get(id(g), {})
-            for spec in g.cls.ports:
+            for spec in g.port_specs:
                 if spec.kind == "flow":
                     m[spec.name] = mflow[..., fp[spec.name]]
                     H[spec.name] = hflow[..., fp[spec.name]]

@@ -200,7 +200,8 @@ class Component:
         """Instances with equal keys share one kernel call; it must include every
         option that changes the states or the equations."""
         opts = tuple(sorted(self.options().items()))
-        return (type(self), opts, tuple(s.name for s in self.state_specs()))
+        return (type(self), opts, tuple(s.name for s in self.state_specs()),
+                tuple((p.name, p.kind) for p in self.port_specs()))
 
     def options(self) -> dict[str, Any]:
         """Non-numeric parameters (strings, booleans): equal across a group."""
@@ -221,11 +222,15 @@ class Component:
         """Initial values of the states, by name."""
         return {}
 
+    def port_specs(self) -> tuple[PortSpec, ...]:
+        """The ports of this instance (may depend on options, e.g. a line's end kinds)."""
+        return self.ports
+
     def port_spec(self, name: str) -> PortSpec:
-        for p in self.ports:
+        for p in self.port_specs():
             if p.name == name:
                 return p
-        known = ", ".join(p.name for p in self.ports) or "none"
+        known = ", ".join(p.name for p in self.port_specs()) or "none"
         from .errors import NetworkError
 
         raise NetworkError(f"{type(self).__name__} {self.name!r} has no port {name!r} (ports: {known})")
@@ -238,9 +243,10 @@ class Component:
         # ports are attributes: tank.port, hole.a
         if item.startswith("_") or item in ("params", "name"):
             raise AttributeError(item)
-        for p in type(self).ports:
-            if p.name == item:
-                return Port(self, item)
+        if "params" in self.__dict__:
+            for p in self.port_specs():
+                if p.name == item:
+                    return Port(self, item)
         raise AttributeError(f"{type(self).__name__} {self.__dict__.get('name')!r} has no attribute or port {item!r}")
 
     def __repr__(self) -> str:
@@ -320,6 +326,7 @@ class Group:
 
     def __post_init__(self):
         comps = self.components
+        self.port_specs = comps[0].port_specs()
         names = list(comps[0].numeric_params())
         self.p = _Namespace({k: np.array([c.numeric_params()[k] for c in comps]) for k in names})
         self.opt = _Namespace(dict(comps[0].options()))

@@ -156,7 +156,7 @@ class Network:
             raise NetworkError(f"network {self.name!r} has no components")
         missing = []
         for comp in self._components.values():
-            for spec in comp.ports:
+            for spec in comp.port_specs():
                 if not self.connections(comp.get_port(spec.name)):
                     missing.append(f"{comp.name}.{spec.name} ({type(comp).__name__} {spec.kind} port)")
         if missing:
