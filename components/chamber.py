@@ -84,6 +84,7 @@ class BrakeChamber(Component):
     """
 
     Params = BrakeChamberParams
+    tags = frozenset({"brake_chamber"})
     ports = (PortSpec("port", "volume", "the chamber's air inlet"),)
     variables = (
         VariableSpec("T", "K", "gas temperature"),

@@ -48,7 +48,10 @@ def build(**overrides) -> netsim.Network:
         raise netsim.ParameterError(
             f"seed_rig.build: unknown override(s) {sorted(unknown)}; known: {sorted(DEFAULTS)}")
     c = {**DEFAULTS, **overrides}
-    net = netsim.Network("seed_rig")
+    net = netsim.Network("seed_rig", meta={
+        "vehicle": "truck",
+        "brake_control": {"input": "mod.command", "applied": 1.0, "released": -1.0},
+    })
     net.add(Supply("supply", pressure=c["supply_pressure"], temperature=c["temperature"]))
     net.add(Modulator("mod", supply_area=c["supply_area"], exhaust_area=c["exhaust_area"], cd=c["cd"]))
     net.add(BrakeChamber.type30("chamber", pressure=c["chamber_pressure"], temperature=c["temperature"],

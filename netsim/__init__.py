@@ -5,7 +5,7 @@ components (``components``) joined port to port into one stiff ODE, integrates
 it and returns named signals.
 """
 
-from . import gas, signals, units
+from . import gas, signals, standards, units
 from .component import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
 from .errors import InputError, NetsimError, NetworkError, ParameterError, SolverError
 from .network import Network
@@ -26,6 +26,7 @@ __all__ = [
     "signals",
     "gas",
     "units",
+    "standards",
     "NetsimError",
     "NetworkError",
     "ParameterError",

@@ -157,6 +157,8 @@ class Component:
     states: ClassVar[tuple[StateSpec, ...]] = ()
     inputs: ClassVar[tuple[InputSpec, ...]] = ()
     variables: ClassVar[tuple[VariableSpec, ...]] = ()
+    #: Roles that tools look for (``Network.find(tag=...)``), e.g. ``"brake_chamber"``.
+    tags: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self, name: str, **params: Any):
         self.name = _check_name(name, type(self).__name__)

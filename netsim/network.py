@@ -30,6 +30,10 @@ class Network:
     ----------
     name : str
         Name of the network (used in messages, plots and files).
+    meta : dict, optional
+        Free-form facts about the network that tools read, e.g. a layout's
+        ``{"vehicle": "truck", "brake_control": {"input": "fv.pedal",
+        "applied": 1.0, "released": 0.0}}`` used by :mod:`netsim.standards`.
 
     Examples
     --------
@@ -44,10 +48,13 @@ class Network:
     ('tank.p',)
     """
 
-    def __init__(self, name: str = "network"):
+    def __init__(self, name: str = "network", meta: dict | None = None):
         if not isinstance(name, str) or not name:
             raise NetworkError(f"network name must be a non-empty string, not {name!r}")
+        if meta is not None and not isinstance(meta, dict):
+            raise NetworkError(f"network {name!r}: meta must be a dict, not {type(meta).__name__}")
         self.name = name
+        self.meta: dict = dict(meta or {})
         self.graph = nx.MultiGraph()
         self._components: dict[str, Component] = {}
         self._assembly = None
@@ -137,6 +144,17 @@ class Network:
             raise NetworkError(
                 f"network {self.name!r}: no component named {name!r}" + _suggest(name, self._components)
             ) from None
+
+    def find(self, tag: str | None = None, kind: type | None = None) -> list[Component]:
+        """Components carrying ``tag`` in their class's ``tags`` and/or of class ``kind``."""
+        out = []
+        for c in self._components.values():
+            if tag is not None and tag not in type(c).tags:
+                continue
+            if kind is not None and not isinstance(c, kind):
+                continue
+            out.append(c)
+        return out
 
     def __contains__(self, name: str) -> bool:
         return name in self._components

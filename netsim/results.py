@@ -40,6 +40,18 @@ class Result:
         self.state_names = tuple(state_names)
 
     @property
+    def states(self) -> np.ndarray:
+        """The state vectors at the output times, shape ``(len(time), n_states)``
+        in ``state_names`` order (usable as ``simulate(initial=res.states[-1])``)."""
+        return self._states
+
+    def state_at(self, t: float) -> np.ndarray:
+        """The state vector interpolated linearly at time ``t`` [s]."""
+        if not self.time[0] <= t <= self.time[-1]:
+            raise ValueError(f"t = {t} is outside the result's time span [{self.time[0]}, {self.time[-1]}]")
+        return np.array([np.interp(t, self.time, self._states[:, i]) for i in range(self._states.shape[1])])
+
+    @property
     def names(self) -> list[str]:
         """All signal names, ``"component.variable"``."""
         return list(self._data)
