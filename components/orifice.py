@@ -15,7 +15,8 @@ class OrificeParams(Parameters):
     cd: float = param(0.8, unit="-", doc="Constant discharge coefficient Cd (discharge='constant')", gt=0.0, le=1.0)
     discharge: Literal["constant", "jobson"] = param(
         "constant", unit="-", doc="Discharge model: constant Cd, or Cd = cv * Cc(r) from Jobson's theory (physics.md sec. 2)")
-    ci: float = param(0.611, unit="-", doc="Incompressible contraction coefficient Ci (jobson); 0.611 sharp-edged", gt=0.5, le=1.0)
+    ci: float = param(0.611, unit="-", doc="Incompressible contraction coefficient Ci (jobson); 0.611 sharp-edged. "
+                      "Jobson's constant force-defect theory is monotone in r only up to about 0.75", gt=0.5, le=0.75)
     cv: float = param(1.0, unit="-", doc="Velocity coefficient Cv (jobson)", gt=0.0, le=1.0)
     b_lam: float = param(B_LAM_DEFAULT, unit="-", doc="Pressure ratio above which the flow is laminar (linear in dp), physics.md sec. 1",
                          gt=R_CRIT, lt=1.0)

@@ -166,8 +166,11 @@ def jobson_contraction(r, ci=0.611):
     r : float or array
         Pressure ratio downstream / upstream, in [0, 1] [-].
     ci : float
-        Contraction coefficient for incompressible flow, in (0.5, 1] [-]
-        (0.611 for a sharp-edged orifice; values <= 0.5 give f_d <= 0).
+        Contraction coefficient for incompressible flow [-] (0.611 for a
+        sharp-edged orifice). Values <= 0.5 give f_d <= 0; above about 0.75
+        the constant-f_d formula is no longer monotone in r (Cc dips below Ci
+        before returning to it at r = 1), outside the sharp-edged orifices the
+        theory is for; :class:`components.Orifice` accepts (0.5, 0.75].
 
     Returns
     -------
@@ -395,9 +398,12 @@ def volume_pressure_rate(mode, p, T, V, dVdt, mdot_in, H_in):
     >>> a = volume_pressure_rate("isothermal", 1e5, 293.15, 1e-3, 0.0, 1e-3, 0.0)
     >>> b = volume_pressure_rate("isentropic", 1e5, 293.15, 1e-3, 0.0, 1e-3, 0.0)
     >>> round(a), round(b / a, 6)
-    (84150, 1.4)
+    (84149, 1.4)
     """
     if mode == "adiabatic":
         return ((GAMMA - 1.0) * H_in - GAMMA * p * dVdt) / V
-    k = GAMMA if mode == "isentropic" else 1.0
-    return k * (R_AIR * T * mdot_in - p * dVdt) / V
+    if mode == "isentropic":
+        return GAMMA * (R_AIR * T * mdot_in - p * dVdt) / V
+    if mode == "isothermal":
+        return (R_AIR * T * mdot_in - p * dVdt) / V
+    raise ValueError(f"thermal mode must be one of {THERMAL_MODES}, not {mode!r}")

@@ -205,7 +205,7 @@ class Network:
         inputs: dict[str, Any] | None = None,
         rtol: float = 1e-6,
         atol: float = 1e-6,
-        method: str = "BDF",
+        method: str = "CVODE",
         initial: Any = None,
         t_start: float = 0.0,
         max_step: float | None = None,
@@ -229,8 +229,9 @@ class Network:
             absolute tolerance of a pressure state is ``atol * 1e5`` Pa, of a
             piston position ``atol * 1e-2`` m (see ``Assembly.state_scale``).
         method : str
-            scipy integrator: ``"BDF"`` (default, sparse Jacobian), ``"Radau"``
-            or ``"LSODA"``.
+            ``"CVODE"`` (default: SUNDIALS BDF through scikit-sundae, banded or
+            sparse direct linear algebra), or scipy's ``"BDF"`` (sparse
+            finite-difference Jacobian), ``"Radau"``, ``"LSODA"``.
         initial : dict or array, optional
             Initial state: an array in ``state_names`` order or a dict of
             ``{"component.state": value}`` overriding the components' own.

@@ -21,7 +21,7 @@ from .signals import as_signal
 
 __all__ = ["simulate"]
 
-_METHODS = ("BDF", "Radau", "LSODA")
+_METHODS = ("CVODE", "BDF", "Radau", "LSODA")
 
 
 def _positive(value, what, allow_zero=False):
@@ -103,7 +103,84 @@ def _diagnose(asm, t, x, u):
     return "fastest states: " + "; ".join(parts) + " - likely a parameter making the model too stiff or unstable"
 
 
-def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="BDF",
+class _Segment:
+    """What an integrator returns for one segment: ``t``, ``y`` (n_states, n_t)."""
+
+    def __init__(self, t, y, success, message, nfev, njev=0, nlu=0):
+        self.t, self.y, self.success, self.message = t, y, success, message
+        self.nfev, self.njev, self.nlu = nfev, njev, nlu
+
+
+def _band_order(asm):
+    """Reverse Cuthill-McKee ordering of the states and the resulting bandwidth."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    S = asm.jac_sparsity.tocsr()
+    perm = np.asarray(reverse_cuthill_mckee((S + S.T).tocsr(), symmetric_mode=True), dtype=np.intp)
+    P = S[perm][:, perm].tocoo()
+    bw = int(np.max(np.abs(P.row - P.col))) if P.nnz else 0
+    return perm, bw
+
+
+def _make_integrator(asm, method, rtol, atol_vec, max_step):
+    """A function ``(fun, a, b, x0, t_eval) -> _Segment`` for ``method``.
+
+    ``CVODE`` (SUNDIALS through scikit-sundae, the default) uses a banded
+    direct solver on the states reordered by reverse Cuthill-McKee when the
+    band is narrow, SuperLU on the graph's sparsity pattern otherwise, a dense
+    one for small systems. The scipy methods get the sparsity pattern for
+    their finite-difference Jacobian.
+    """
+    n = asm.n_states
+    if method == "CVODE":
+        try:
+            import sksundae
+        except ImportError:  # pragma: no cover - a declared dependency
+            raise InputError("method='CVODE' needs scikit-sundae (pip install scikit-sundae)") from None
+        perm, bw = _band_order(asm) if n else (np.arange(n), 0)
+        inv = np.empty_like(perm)
+        inv[perm] = np.arange(n)
+        opts = dict(rtol=rtol, atol=atol_vec[perm], max_num_steps=200000, max_step=0.0 if not np.isfinite(max_step) else max_step)
+        if n <= 16:
+            opts["linsolver"] = "dense"
+        elif bw <= max(4, n // 8):
+            opts.update(linsolver="band", lband=bw, uband=bw)
+        else:
+            S = asm.jac_sparsity.tocsr()[perm][:, perm]
+            opts.update(linsolver="sparse", sparsity=S)
+        box = {}
+
+        def rhsfn(t, y, yp):
+            yp[:] = box["fun"](t, y[inv])[perm]
+
+        solver = sksundae.cvode.CVODE(rhsfn, **opts)
+
+        def integrate(fun, a, b, x0, t_eval):
+            box["fun"] = fun
+            tspan = t_eval if t_eval[0] == a else np.concatenate(([a], t_eval))
+            n0 = asm.nfev
+            sol = solver.solve(tspan, x0[perm])
+            y = np.asarray(sol.y)[:, inv].T
+            t = np.asarray(sol.t)
+            if t_eval[0] != a:
+                t, y = t[1:], y[:, 1:]
+            return _Segment(t, y, bool(sol.success), str(sol.message),
+                            asm.nfev - n0, int(getattr(sol, "njev", 0) or 0))
+
+        return integrate
+
+    kw = dict(rtol=rtol, atol=atol_vec, max_step=max_step)
+    if method in ("BDF", "Radau") and n:
+        kw["jac_sparsity"] = asm.jac_sparsity
+
+    def integrate(fun, a, b, x0, t_eval):
+        sol = solve_ivp(fun, (a, b), x0, method=method, t_eval=t_eval, **kw)
+        return _Segment(sol.t, sol.y, sol.status == 0, sol.message, sol.nfev, sol.njev, sol.nlu)
+
+    return integrate
+
+
+def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="CVODE",
              initial=None, t_start=0.0, max_step=None, breakpoints=()):
     """Integrate ``asm`` (an :class:`~netsim.assembly.Assembly`); see
     :meth:`netsim.Network.simulate` for the parameters."""
@@ -137,15 +214,15 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
         if t0 < b < t1:
             bps.add(b)
     edges = [t0] + sorted(bps) + [t1]
+    # samples within rounding of a breakpoint are taken exactly at it (right-continuous)
+    for e in edges:
+        grid[np.abs(grid - e) <= 1e-9 * max(1.0, abs(e))] = e
 
     u_base = asm.u0.copy()
     const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
     var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
     checked = [i for i, _ in var_idx if asm.input_specs[i].values is not None or asm.input_specs[i].bounds is not None]
-    atol_vec = atol * asm.state_scale
-    kw = dict(rtol=rtol, atol=atol_vec, max_step=max_step)
-    if method in ("BDF", "Radau") and asm.n_states:
-        kw["jac_sparsity"] = asm.jac_sparsity
+    integrator = _make_integrator(asm, method, rtol, atol * asm.state_scale, max_step)
 
     ys, ts = [], []
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": len(edges) - 1}
@@ -182,7 +259,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
             continue
         with np.errstate(all="ignore"):
             try:
-                sol = solve_ivp(fun, (a, b), x, method=method, t_eval=t_eval_run, **kw)
+                sol = integrator(fun, a, b, x, t_eval_run)
             except NetsimError:
                 raise
             except Exception as exc:
@@ -190,7 +267,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
                     f"network {asm.network.name!r}: integration failed near t = {where[0]:.6g} s "
                     f"(segment [{a:.6g}, {b:.6g}] s): {exc}"
                 ) from exc
-        if sol.status != 0 or not np.all(np.isfinite(sol.y)):
+        if not sol.success or not np.all(np.isfinite(sol.y)):
             tf = float(sol.t[-1]) if sol.t.size else a
             xf = sol.y[:, -1] if sol.t.size else x
             raise SolverError(

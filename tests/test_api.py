@@ -85,3 +85,13 @@ def test_network_is_a_networkx_graph(blowdown):
     assert set(blowdown.graph.nodes) == {"tank", "hole", "atm"}
     asm = blowdown.assemble()
     assert asm.jac_sparsity.shape == (2, 2)
+
+
+@pytest.mark.parametrize("method", ["BDF", "Radau", "LSODA"])
+def test_integrators_agree(blowdown, method):
+    """The default CVODE and scipy's stiff methods give the same blowdown to
+    within their tolerances (rtol 1e-8)."""
+    ref = blowdown.simulate(t_end=0.5, output_step=1e-2, rtol=1e-8, atol=1e-8)
+    res = blowdown.simulate(t_end=0.5, output_step=1e-2, rtol=1e-8, atol=1e-8, method=method)
+    assert np.allclose(res["tank.p"], ref["tank.p"], rtol=1e-6)
+    assert np.allclose(res["tank.m"], ref["tank.m"], rtol=1e-6)

@@ -354,14 +354,13 @@ def test_chamber_static_equilibrium_with_coulomb_friction():
     assert abs(res.final("chamber.v")) < 1e-9
 
 
-@pytest.mark.xfail(raises=netsim.SolverError, strict=False,
-                   reason="bug: adiabatic chamber settled at the friction limit fails once scipy's "
-                          "finite-difference step for the m column (a zero column) overflows; see report")
 def test_adiabatic_chamber_with_friction_settles():
-    """As the previous test, adiabatic: the m column of the Jacobian is exactly
-    zero while air flows in (dP/dt and dm/dt use the supply temperature), and the
-    repeated Jacobian updates at the sticking piston grow scipy's difference
-    factor for it by 10x each time until m + h overflows to inf."""
+    """As the previous test, adiabatic, with the default CVODE integrator. (The
+    m column of the Jacobian is exactly zero while air flows in, since dP/dt and
+    dm/dt use the supply temperature; with method="BDF", scipy's num_jac grows
+    its difference factor for that column by 10x at every Jacobian update at
+    the sticking piston until m + h overflows: a scipy limitation, one reason
+    CVODE is the default.)"""
     net, ch = chamber_rig("adiabatic", temperature=298.0)
     res = net.simulate(t_end=3.0, output_step=1e-3, rtol=1e-9, atol=1e-9)
     assert abs(res.final("chamber.p") / 951e3 - 1) < 1e-9
