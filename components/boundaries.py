@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from netsim import Component, Parameters, PortSpec, VariableSpec, param
+from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
 
 
 class BoundaryParams(Parameters):
@@ -44,8 +44,20 @@ class Supply(_Boundary):
     temperature : float
         Temperature [K], default 293.15.
 
+    Input ``pressure`` [Pa]: an optional continuous input overriding the
+    parameter (for a regulated or proportional supply, and for linearization).
     Variables: ``p`` [Pa], ``T`` [K], ``mdot`` [kg/s] delivered into the network.
     """
+
+    inputs = (InputSpec("pressure", "Pa", "absolute supply pressure (defaults to the parameter)",
+                        default=101325.0, bounds=(0.0, 1e8)),)
+
+    def input_default(self, name):
+        return self.params.pressure
+
+    @classmethod
+    def node_state(cls, g, x, u):
+        return {"port": u["pressure"]}, {"port": g.p.temperature}
 
     def __init__(self, name: str, pressure: float, temperature: float = 293.15, **kw):
         super().__init__(name, pressure=pressure, temperature=temperature, **kw)

@@ -6,7 +6,7 @@ from typing import Literal
 
 import numpy as np
 
-from netsim import Component, Parameters, PortSpec, VariableSpec, param
+from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
 from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, jobson_contraction, orifice_mass_flow
 
 
@@ -49,11 +49,14 @@ class Orifice(Component):
         Laminar threshold pressure ratio, default 0.999.
 
     Ports ``a``, ``b`` (flow). Variable ``mdot`` [kg/s], positive from a to b.
+    Input ``opening`` in [0, 1] (default 1) scales the area: a continuous
+    valve opening, e.g. for linearization or a proportional valve.
     """
 
     Params = OrificeParams
     ports = (PortSpec("a", "flow", "side a"), PortSpec("b", "flow", "side b"))
     variables = (VariableSpec("mdot", "kg/s", "mass flow from a to b"),)
+    inputs = (InputSpec("opening", "-", "fraction of the area open", default=1.0, bounds=(0.0, 1.0)),)
 
     def __init__(self, name: str, area: float, cd: float | None = None, discharge: str = "constant", **kw):
         if cd is not None:
@@ -65,14 +68,14 @@ class Orifice(Component):
             self.fail("cd is not used with discharge='jobson' (Cd = cv * Cc(r)); set ci and cv instead")
 
     @classmethod
-    def flow(cls, g, P, T):
+    def flow(cls, g, P, T, opening=1.0):
         pa, pb = P["a"], P["b"]
-        mdot = orifice_mass_flow(pa, T["a"], pb, T["b"], discharge_area(g, pa, pb, g.p.area), g.p.b_lam)
+        mdot = orifice_mass_flow(pa, T["a"], pb, T["b"], discharge_area(g, pa, pb, g.p.area * opening), g.p.b_lam)
         return mdot, CP_AIR * np.where(mdot >= 0, T["a"], T["b"]) * mdot
 
     @classmethod
     def port_flows(cls, g, x, u, P, T):
-        mdot, H = cls.flow(g, P, T)
+        mdot, H = cls.flow(g, P, T, u["opening"])
         return {"a": mdot, "b": -mdot}, {"a": H, "b": -H}
 
     @classmethod

@@ -132,7 +132,7 @@ class Assembly:
                 for c in g.components:
                     idx.append(len(in_names))
                     in_names.append(f"{c.name}.{spec.name}")
-                    u0.append(float(spec.default))
+                    u0.append(float(c.input_default(spec.name)))
                     specs.append(spec)
                 g.input_index[spec.name] = np.array(idx, dtype=np.intp)
         self.input_names = tuple(in_names)

@@ -220,6 +220,15 @@ class Component:
             if isinstance(v, (int, float)) and not isinstance(v, bool)
         }
 
+    def input_default(self, name: str) -> float:
+        """Value of input ``name`` when no signal is given (the spec's default;
+        components override this to default to a parameter, e.g. a supply's
+        ``pressure``)."""
+        for s in self.inputs:
+            if s.name == name:
+                return s.default
+        raise KeyError(name)
+
     def initial_state(self) -> dict[str, float]:
         """Initial values of the states, by name."""
         return {}

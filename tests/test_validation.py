@@ -173,8 +173,8 @@ def test_bad_simulation_arguments(blowdown, kw, msg):
 
 
 def test_unknown_input_and_initial(blowdown):
-    with pytest.raises(InputError, match="'hole.opening' is not an input of network 'rig'"):
-        blowdown.simulate(t_end=0.1, inputs={"hole.opening": 0.5})
+    with pytest.raises(InputError, match="'hole.diameter' is not an input of network 'rig'"):
+        blowdown.simulate(t_end=0.1, inputs={"hole.diameter": 0.5})
     with pytest.raises(NetworkError, match="'tank.q' is not a state"):
         blowdown.simulate(t_end=0.1, initial={"tank.q": 1.0})
     with pytest.raises(NetworkError, match="not finite for tank.p"):
