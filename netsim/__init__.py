@@ -5,9 +5,10 @@ components (``components``) joined port to port into one stiff ODE, integrates
 it and returns named signals.
 """
 
-from . import gas, signals, standards, units
+from . import analysis, gas, linearize, signals, standards, units
 from .component import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
 from .errors import InputError, NetsimError, NetworkError, ParameterError, SolverError
+from .linearize import LinearizationWarning, OperatingPoint
 from .network import Network
 from .results import Result
 
@@ -27,6 +28,10 @@ __all__ = [
     "gas",
     "units",
     "standards",
+    "analysis",
+    "linearize",
+    "OperatingPoint",
+    "LinearizationWarning",
     "NetsimError",
     "NetworkError",
     "ParameterError",

@@ -11,6 +11,7 @@ import difflib
 from typing import Any, Iterable
 
 import networkx as nx
+import numpy as np
 
 from .component import Component, Port
 from .errors import NetworkError
@@ -197,6 +198,28 @@ class Network:
     def input_names(self) -> tuple[str, ...]:
         return self.assemble().input_names
 
+    # ------------------------------------------------------- linear analysis
+    def operating_point(self, inputs=None, initial=None, t: float = 0.0, solve: bool = True, tol: float = 1e-10):
+        """The steady state for constant ``inputs`` (solved, with its residual), or
+        with ``solve=False`` the residual of the state ``initial``; see
+        :func:`netsim.linearize.operating_point`."""
+        from .linearize import operating_point
+
+        return operating_point(self, inputs=inputs, initial=initial, t=t, solve=solve, tol=tol)
+
+    def linearize(self, inputs, outputs, at=None, **kw):
+        """A ``control.StateSpace`` around the operating point ``at``; see
+        :func:`netsim.linearize.linearize`."""
+        from .linearize import linearize
+
+        return linearize(self, inputs, outputs, at=at, **kw)
+
+    def to_control(self, inputs, outputs, name=None):
+        """The network as a ``control.NonlinearIOSystem``; see :func:`netsim.linearize.to_control`."""
+        from .linearize import to_control
+
+        return to_control(self, inputs, outputs, name=name)
+
     # ----------------------------------------------------------- simulation
     def simulate(
         self,
@@ -232,9 +255,11 @@ class Network:
             ``"CVODE"`` (default: SUNDIALS BDF through scikit-sundae, banded or
             sparse direct linear algebra), or scipy's ``"BDF"`` (sparse
             finite-difference Jacobian), ``"Radau"``, ``"LSODA"``.
-        initial : dict or array, optional
-            Initial state: an array in ``state_names`` order or a dict of
-            ``{"component.state": value}`` overriding the components' own.
+        initial : dict, array, OperatingPoint or Result, optional
+            Initial state: an array in ``state_names`` order, a dict of
+            ``{"component.state": value}`` overriding the components' own, an
+            :class:`~netsim.linearize.OperatingPoint`, a ``Result`` (its last
+            state) or ``(Result, t)`` (its state at ``t``).
         t_start : float
             Start time [s].
         max_step : float, optional
@@ -247,8 +272,11 @@ class Network:
         -------
         netsim.Result
         """
+        from .linearize import _initial_vector
         from .solver import simulate
 
+        if initial is not None and not isinstance(initial, (dict, np.ndarray, list)):
+            initial = _initial_vector(self.assemble(), initial)
         return simulate(
             self.assemble(),
             t_end=t_end,

@@ -1,0 +1,211 @@
+"""Controller-analysis helpers on linearized networks, thin wrappers of python-control.
+
+``bode`` and ``margins`` return python-control's own data and draw its plots
+with matplotlib; ``reduce`` truncates a model to its dominant part by
+balanced truncation (python-control ``balred``, SLICOT) or modal truncation,
+and reports what it dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["bode", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth"]
+
+
+def _save(fig, path):
+    if path is not None:
+        fig.savefig(path, dpi=120)
+
+
+def bode(lin, omega=None, path=None, title=None, **plot_kw):
+    """Frequency response and Bode plot of a linear model.
+
+    Parameters
+    ----------
+    lin : control.StateSpace or control.TransferFunction
+    omega : array, optional
+        Frequencies [rad/s]; python-control chooses them by default.
+    path : str or Path, optional
+        Save the figure there.
+    title : str, optional
+        Figure title.
+    **plot_kw
+        Passed to ``control.bode_plot``.
+
+    Returns
+    -------
+    control.FrequencyResponseData
+        python-control's frequency response (``.magnitude``, ``.phase``, ``.omega``).
+    """
+    import control
+    import matplotlib
+
+    if path is not None:
+        matplotlib.use("Agg", force=False)
+    resp = control.frequency_response(lin, omega)
+    cplt = control.bode_plot(resp, title=title, **plot_kw)
+    fig = cplt.figure if hasattr(cplt, "figure") else None
+    if fig is not None:
+        _save(fig, path)
+    return resp
+
+
+def margins(loop, path=None, title=None):
+    """Gain and phase margins of an open loop ``L(s)``, with the Bode plot.
+
+    Parameters
+    ----------
+    loop : control.LTI
+        The loop transfer function (plant times controller), SISO.
+    path : str or Path, optional
+        Save the Bode plot with the margins marked there.
+    title : str, optional
+
+    Returns
+    -------
+    dict
+        ``gain_margin`` [-] (absolute, inf if none), ``phase_margin`` [deg],
+        ``gain_crossover`` [rad/s] (where |L| = 1), ``phase_crossover`` [rad/s]
+        (where the phase is -180 deg), ``stability_margin`` (the smallest
+        distance of the Nyquist curve to -1), from ``control.stability_margins``.
+    """
+    import control
+    import matplotlib
+
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(loop)
+    out = {"gain_margin": float(gm), "phase_margin": float(pm), "stability_margin": float(sm),
+           "phase_crossover": float(wpc), "gain_crossover": float(wgc)}
+    if path is not None:
+        matplotlib.use("Agg", force=False)
+    cplt = control.bode_plot(loop, display_margins=True, title=title)
+    if hasattr(cplt, "figure"):
+        _save(cplt.figure, path)
+    return out
+
+
+def dominant_poles(lin, n=None):
+    """Poles sorted by decreasing dominance (slowest first: smallest |Re|) [rad/s]."""
+    p = np.asarray(lin.poles())
+    order = np.argsort(np.abs(p.real) + 1e-12 * np.abs(p.imag))
+    p = p[order]
+    return p if n is None else p[:n]
+
+
+def bandwidth(lin, drop_db=-3.0):
+    """Frequency [rad/s] where the gain first falls ``drop_db`` below its DC
+    value (python-control ``bandwidth``); inf if it never does."""
+    import control
+
+    return float(control.bandwidth(lin, dbdrop=drop_db))
+
+
+@dataclass
+class Reduction:
+    """A reduced model and what it left out.
+
+    ``model`` is the reduced ``control.StateSpace``; ``method`` is
+    ``"balanced"`` or ``"modal"``; for balanced truncation ``hankel`` holds the
+    Hankel singular values and ``error_bound`` the H-infinity bound
+    ``2 * sum(dropped Hankel values)``; for modal truncation ``dropped_poles``
+    lists the discarded modes and ``error_bound`` is the measured peak error
+    of the frequency response on a log grid (no a-priori bound exists).
+    """
+
+    model: object
+    method: str
+    order: int
+    error_bound: float
+    kept_poles: np.ndarray
+    dropped_poles: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    hankel: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def reduce(lin, order: int, method: str = "balanced") -> Reduction:
+    """Reduce a linear model to ``order`` states.
+
+    Parameters
+    ----------
+    lin : control.StateSpace
+        The full model (stable for ``"balanced"``; python-control keeps the
+        unstable part of an unstable model).
+    order : int
+        States to keep, 1 <= order <= lin.nstates.
+    method : {"balanced", "modal"}
+        Balanced truncation (``control.balred``, an a-priori error bound) or
+        modal truncation (keep the ``order`` slowest modes, DC gain matched by
+        a static correction of the dropped fast modes).
+
+    Returns
+    -------
+    Reduction
+    """
+    import control
+
+    n = lin.nstates
+    if not (1 <= int(order) <= n):
+        raise ValueError(f"reduce: order must be in [1, {n}], not {order}")
+    order = int(order)
+    if method == "balanced":
+        hsv = np.asarray(control.hsvd(lin))
+        red = control.balred(lin, order, method="truncate")
+        bound = float(2.0 * np.sum(hsv[order:]))
+        red = control.ss(red.A, red.B, red.C, red.D, inputs=lin.input_labels, outputs=lin.output_labels,
+                         name=f"{lin.name}_r{order}")
+        return Reduction(red, "balanced", order, bound, dominant_poles(red), hankel=hsv)
+    if method == "modal":
+        w, V = np.linalg.eig(lin.A)
+        idx = np.argsort(np.abs(w.real))
+        keep, drop = idx[:order], idx[order:]
+        # keep complex-conjugate pairs together
+        keep = list(keep)
+        for k in list(keep):
+            if abs(w[k].imag) > 0:
+                conj = np.argmin(np.abs(w - np.conj(w[k])))
+                if conj not in keep:
+                    raise ValueError(f"reduce: order {order} splits a complex pole pair; use {order + 1}")
+        Vi = np.linalg.inv(V)
+        Ak = np.diag(w[keep])
+        Bk = Vi[keep] @ lin.B
+        Ck = lin.C @ V[:, keep]
+        # static correction: the dropped stable modes contribute -C V A^-1 V^-1 B at DC
+        Dk = lin.D.astype(complex)
+        if len(drop):
+            wd = w[drop]
+            if np.any(np.abs(wd) < 1e-12):
+                raise ValueError("reduce: a dropped mode is an integrator; increase the order")
+            Dk = Dk - lin.C @ V[:, drop] @ np.diag(1.0 / wd) @ Vi[drop] @ lin.B
+        # to a real realization
+        T = _real_basis(w[keep])
+        Ti = np.linalg.inv(T)
+        Ar, Br, Cr = (Ti @ Ak @ T).real, (Ti @ Bk).real, (Ck @ T).real
+        red = control.ss(Ar, Br, Cr, Dk.real, inputs=lin.input_labels, outputs=lin.output_labels,
+                         name=f"{lin.name}_m{order}")
+        om = np.logspace(-2, 5, 400)
+        err = np.max(np.abs(control.frequency_response(lin, om).complex - control.frequency_response(red, om).complex))
+        return Reduction(red, "modal", order, float(err), w[keep], dropped_poles=w[drop])
+    raise ValueError(f"reduce: method must be 'balanced' or 'modal', not {method!r}")
+
+
+def _real_basis(w):
+    """Columns turning diag(w) (conjugate pairs adjacent or not) into a real block form."""
+    n = len(w)
+    T = np.zeros((n, n), dtype=complex)
+    used = set()
+    col = 0
+    for i in range(n):
+        if i in used:
+            continue
+        if abs(w[i].imag) < 1e-12 * max(1.0, abs(w[i])):
+            T[i, col] = 1.0
+            used.add(i)
+            col += 1
+        else:
+            j = next(k for k in range(n) if k not in used and k != i and abs(w[k] - np.conj(w[i])) < 1e-9 * max(1.0, abs(w[i])))
+            T[i, col], T[j, col] = 1.0, 1.0
+            T[i, col + 1], T[j, col + 1] = 1j, -1j
+            used.update((i, j))
+            col += 2
+    return T

@@ -1,0 +1,408 @@
+"""Operating points, linearization and python-control systems of a network.
+
+python-control forbids ``.`` in signal names, so in its objects a netsim name
+``"component.variable"`` becomes ``"component_variable"``
+(:func:`control_name`); the mapping is checked to be one-to-one.
+
+Linearization is by finite differences *scaled per state*: the step of state
+j is ``rel_step * max(|x_j|, scale_j)`` (1e5 Pa for a pressure, 1e-2 m for a
+stroke), not python-control's absolute 1e-6 which is meaningless for states in
+Pa beside states in m. All perturbed points are evaluated in one batched call
+of the assembled kernels. Central differences are used; where the forward and
+backward slopes differ (a kink: a valve seat closing, the laminar/turbulent
+switch of an orifice, a piston at a stop or sticking by friction) the result
+is their mean and a :class:`LinearizationWarning` names the variable, and
+inputs with no small-signal effect at the operating point (for example a
+lapped valve inside its dead band) are reported too: the linear model is then
+meaningless for that input.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Iterable
+
+import numpy as np
+
+from .errors import InputError, NetworkError, SolverError
+from .signals import Signal
+
+__all__ = ["OperatingPoint", "LinearizationWarning", "control_name", "operating_point", "linearize", "to_control"]
+
+
+class LinearizationWarning(UserWarning):
+    """A linear model that may not mean what it seems."""
+
+
+def control_name(name: str) -> str:
+    """The python-control signal name of a netsim signal: ``"tank.p" -> "tank_p"``."""
+    return name.replace(".", "_")
+
+
+def _control_names(names: Iterable[str], what: str) -> list[str]:
+    out = [control_name(n) for n in names]
+    if len(set(out)) != len(out):
+        dup = sorted({o for o in out if out.count(o) > 1})
+        raise NetworkError(f"{what}: names {dup} collide once '.' becomes '_' for python-control")
+    return out
+
+
+class OperatingPoint:
+    """A state and input vector of a network, with its residual.
+
+    ``op["tank.p"]`` gives a state, input or output variable at the point;
+    ``op.residual`` is ``max_i |dx_i/dt| / scale_i`` [1/s], zero at an exact
+    equilibrium; ``op.converged`` says whether the solver met its tolerance;
+    ``op.worst`` names the state with the largest scaled rate.
+    """
+
+    def __init__(self, network, x, u, converged=True, message=""):
+        self.network = network
+        asm = network.assemble()
+        self.x = np.array(x, dtype=float)
+        self.u = np.array(u, dtype=float)
+        dx, outs = asm.evaluate(self.x, self.u, want_outputs=True)
+        self.derivative = dx
+        scaled = np.abs(dx) / asm.state_scale if dx.size else np.zeros(0)
+        self.residual = float(scaled.max()) if scaled.size else 0.0
+        self.worst = asm.state_names[int(np.argmax(scaled))] if scaled.size else None
+        self.converged = bool(converged)
+        self.message = message
+        self._values = {n: float(v) for n, v in zip(asm.state_names, self.x)}
+        self._values.update({n: float(v) for n, v in zip(asm.input_names, self.u)})
+        self._values.update({n: float(v) for n, v in outs.items()})
+        self.state_names = asm.state_names
+        self.input_names = asm.input_names
+
+    def __getitem__(self, name: str) -> float:
+        try:
+            return self._values[name]
+        except KeyError:
+            from .network import _suggest
+
+            raise NetworkError(f"operating point has no signal {name!r}" + _suggest(name, self._values)) from None
+
+    @property
+    def names(self) -> list[str]:
+        return list(self._values)
+
+    def is_equilibrium(self, tol: float = 1e-6) -> bool:
+        """True if every state's scaled rate is below ``tol`` [1/s]."""
+        return self.residual <= tol
+
+    def __repr__(self) -> str:
+        return (f"<OperatingPoint of {self.network.name!r}: residual {self.residual:.3g} 1/s"
+                f"{' at ' + self.worst if self.worst and self.residual > 0 else ''}, "
+                f"{'converged' if self.converged else 'NOT converged'}>")
+
+
+def _input_vector(asm, inputs, t):
+    u = asm.u0.copy()
+    for name, value in (inputs or {}).items():
+        if name not in asm.input_index:
+            from .network import _suggest
+
+            raise InputError(f"inputs: {name!r} is not an input of network {asm.network.name!r}"
+                             + _suggest(str(name), asm.input_names))
+        v = value(t) if isinstance(value, Signal) or callable(value) else float(value)
+        if not math.isfinite(v):
+            raise InputError(f"input {name!r} is not finite ({v})")
+        spec = asm.input_specs[asm.input_index[name]]
+        if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
+            raise InputError(f"input {name!r}: value {v:g} {spec.unit} is outside {list(spec.bounds)}")
+        if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
+            raise InputError(f"input {name!r}: value {v:g} is not one of {list(spec.values)}")
+        u[asm.input_index[name]] = v
+    return u
+
+
+def _initial_vector(asm, initial):
+    from .results import Result
+
+    if isinstance(initial, OperatingPoint):
+        return initial.x.copy()
+    if isinstance(initial, Result):
+        return initial.states[-1].copy()
+    if isinstance(initial, tuple) and len(initial) == 2 and isinstance(initial[0], Result):
+        return initial[0].state_at(float(initial[1]))
+    return asm.initial(initial)
+
+
+def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: bool = True,
+                    tol: float = 1e-10, max_time: float = 1e4) -> OperatingPoint:
+    """The steady state of ``network`` for constant inputs, or the residual of a given state.
+
+    Parameters
+    ----------
+    network : netsim.Network
+    inputs : dict, optional
+        ``{"component.input": value}``; signals are evaluated at ``t``.
+    initial : dict, array, OperatingPoint, Result or (Result, t), optional
+        The initial guess (``solve=True``) or the point itself (``solve=False``).
+    t : float
+        Time at which signal inputs are evaluated [s].
+    solve : bool
+        Solve ``f(x, u) = 0`` (True) or just report the residual of ``initial``.
+    tol : float
+        Tolerance on the scaled residual ``max |dx/dt| / scale`` [1/s].
+    max_time : float
+        Longest pseudo-time of the continuation [s].
+
+    Returns
+    -------
+    OperatingPoint
+
+    Notes
+    -----
+    The steady state is *solved*: Powell's hybrid method (MINPACK ``hybr``) on
+    the scaled residual from the guess; when that does not converge, a
+    pseudo-transient continuation (the stiff integrator run over growing
+    pseudo-times 1e-2, 1e-1, ... s towards the attractor) provides a new guess
+    and Newton is tried again. The result carries its residual, so a point that
+    is not an equilibrium is never mistaken for one.
+    """
+    from scipy.optimize import root
+
+    asm = network.assemble()
+    u = _input_vector(asm, inputs, t)
+    x0 = _initial_vector(asm, initial)
+    if not solve or asm.n_states == 0:
+        return OperatingPoint(network, x0, u, converged=True, message="given, not solved" if not solve else "")
+    scale = asm.state_scale
+
+    def resid(z):
+        with np.errstate(all="ignore"):
+            r = asm.evaluate(z * scale, u) / scale
+        return np.where(np.isfinite(r), r, 1e12)
+
+    def newton(x):
+        sol = root(resid, x / scale, method="hybr", options={"xtol": 1e-13, "maxfev": 200 * (asm.n_states + 1)})
+        xs = sol.x * scale
+        r = float(np.max(np.abs(resid(sol.x))))
+        return xs, r, sol.message
+
+    x, r, msg = newton(x0)
+    if r > tol:
+        # pseudo-transient continuation from the guess
+        xt = x0.copy()
+        horizon = 1e-2
+        while horizon <= max_time and r > tol:
+            try:
+                res = network.simulate(t_end=horizon, output_step=horizon, inputs={k: u[asm.input_index[k]]
+                                                                                    for k in (inputs or {})},
+                                       initial=xt, rtol=1e-8, atol=1e-10)
+                xt = res.states[-1]
+            except SolverError:
+                break
+            x, r, msg = newton(xt)
+            if r > tol and float(np.max(np.abs(resid(xt / scale)))) < r:
+                x, r = xt, float(np.max(np.abs(resid(xt / scale))))
+            horizon *= 10.0
+    converged = r <= tol
+    return OperatingPoint(network, x, u, converged=converged,
+                          message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")
+
+
+def _names_check(asm, names, what, allowed):
+    for n in names:
+        if n not in allowed:
+            from .network import _suggest
+
+            raise NetworkError(f"{what}: {n!r} is not a signal of network {asm.network.name!r}" + _suggest(n, allowed))
+
+
+def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_tol: float = 1e-2,
+              name: str | None = None):
+    """Linear state-space model ``dx = A dx + B du``, ``dy = C dx + D du`` around ``at``.
+
+    Parameters
+    ----------
+    network : netsim.Network
+    inputs : list of str
+        Continuous inputs, ``"component.input"``.
+    outputs : list of str
+        Signals (states, variables or inputs), ``"component.variable"``.
+    at : OperatingPoint, optional
+        The point; by default the steady state with default inputs.
+    rel_step : float
+        Relative finite-difference step (times ``max(|x_j|, scale_j)``).
+    kink_tol : float
+        Relative difference of the one-sided slopes above which a column is
+        reported as crossing a non-smooth point.
+    name : str, optional
+        Name of the returned system (default: the network's).
+
+    Returns
+    -------
+    control.StateSpace
+        With states, inputs and outputs named as in :func:`control_name`;
+        ``sys.operating_point`` is ``at`` and ``sys.netsim_warnings`` lists the
+        warnings issued.
+    """
+    import control
+
+    asm = network.assemble()
+    inputs, outputs = list(inputs), list(outputs)
+    _names_check(asm, inputs, "linearize inputs", asm.input_index)
+    for n in inputs:
+        spec = asm.input_specs[asm.input_index[n]]
+        if spec.values is not None:
+            raise InputError(f"linearize: input {n!r} is discrete ({list(spec.values)}); linearize a continuous "
+                             f"input (a valve opening, a pedal travel, a duty ratio)")
+    if at is None:
+        at = operating_point(network)
+    if not isinstance(at, OperatingPoint):
+        raise InputError(f"linearize: at= must be an OperatingPoint (network.operating_point(...)), not {type(at).__name__}")
+    if at.network is not network:
+        raise InputError("linearize: the operating point belongs to another network")
+    x, u = at.x, at.u
+    n, m = asm.n_states, len(inputs)
+    hx = rel_step * np.maximum(np.abs(x), asm.state_scale)
+    uidx = [asm.input_index[k] for k in inputs]
+    hu = np.array([rel_step * max(abs(u[i]), 1.0) for i in uidx])
+    # one-sided stencils that respect input bounds
+    fwd_u = np.ones(m)
+    bwd_u = np.ones(m)
+    for k, i in enumerate(uidx):
+        b = asm.input_specs[i].bounds
+        if b is not None:
+            if u[i] + hu[k] > b[1]:
+                fwd_u[k] = 0.0
+            if u[i] - hu[k] < b[0]:
+                bwd_u[k] = 0.0
+    # batch: base, +x_j, -x_j, +u_k, -u_k
+    N = 1 + 2 * n + 2 * m
+    X = np.repeat(x[None, :], N, axis=0)
+    U = np.repeat(u[None, :], N, axis=0)
+    for j in range(n):
+        X[1 + j, j] += hx[j]
+        X[1 + n + j, j] -= hx[j]
+    for k, i in enumerate(uidx):
+        U[1 + 2 * n + k, i] += hu[k] * fwd_u[k]
+        U[1 + 2 * n + m + k, i] -= hu[k] * bwd_u[k]
+    with np.errstate(all="ignore"):
+        F, outs = asm.evaluate(X, U, want_outputs=True)
+    state_pos = asm.state_index
+    Y = np.empty((N, len(outputs)))
+    for c, name_ in enumerate(outputs):
+        if name_ in state_pos:
+            Y[:, c] = X[:, state_pos[name_]]
+        elif name_ in asm.input_index:
+            Y[:, c] = U[:, asm.input_index[name_]]
+        elif name_ in outs:
+            Y[:, c] = outs[name_]
+        else:
+            _names_check(asm, [name_], "linearize outputs", set(state_pos) | set(asm.input_index) | set(outs))
+    G = np.hstack([F, Y])  # rows: points; columns: f then y
+    base = G[0]
+    msgs = []
+
+    def slopes(p, q, h, wf, wb):
+        up, dn = G[p] - base, base - G[q]
+        denom = h * (wf + wb)
+        central = (G[p] - G[q]) / denom
+        return central, (up / (h * wf) if wf else None), (dn / (h * wb) if wb else None)
+
+    J = np.zeros((n + len(outputs), n + m))
+    for j in range(n):
+        c, sf, sb = slopes(1 + j, 1 + n + j, hx[j], 1.0, 1.0)
+        J[:, j] = c
+        if _kink(sf, sb, kink_tol):
+            msgs.append(f"state {asm.state_names[j]}: one-sided slopes differ (a non-smooth point: "
+                        f"valve seat, stop, friction or flow-regime switch); the mean slope is used")
+    for k in range(m):
+        c, sf, sb = slopes(1 + 2 * n + k, 1 + 2 * n + m + k, hu[k], fwd_u[k], bwd_u[k])
+        J[:, n + k] = c
+        if _kink(sf, sb, kink_tol):
+            msgs.append(f"input {inputs[k]}: one-sided slopes differ (a non-smooth point); the mean slope is used")
+    A, B = J[:n, :n], J[:n, n:]
+    C, D = J[n:, :n], J[n:, n:]
+    for k in range(m):
+        if not np.any(np.abs(B[:, k]) * hu[k] > 1e-12 * asm.state_scale) and not np.any(D[:, k]):
+            msgs.append(f"input {inputs[k]} has no small-signal effect at this operating point (a closed or "
+                        f"lapped valve, a saturated input): the linear model is meaningless for it")
+    if not at.is_equilibrium(1e-6):
+        msgs.append(f"the operating point is not an equilibrium (residual {at.residual:.3g} 1/s at {at.worst}): "
+                    f"the model is a linearization along a trajectory")
+    for msg in msgs:
+        warnings.warn(f"{network.name}: {msg}", LinearizationWarning, stacklevel=2)
+    sys = control.ss(A, B, C, D,
+                     states=_control_names(asm.state_names, "states"),
+                     inputs=_control_names(inputs, "inputs"),
+                     outputs=_control_names(outputs, "outputs"),
+                     name=name or network.name)
+    sys.operating_point = at
+    sys.netsim_warnings = msgs
+    return sys
+
+
+def _kink(sf, sb, tol):
+    if sf is None or sb is None:
+        return False
+    scale = np.maximum(np.abs(sf), np.abs(sb))
+    big = scale > 1e-9 * (np.max(scale) if scale.size else 0.0) + 1e-300
+    return bool(np.any(np.abs(sf - sb)[big] > tol * scale[big]))
+
+
+def to_control(network, inputs, outputs, name: str | None = None):
+    """The network as a python-control nonlinear I/O system (``control.nlsys``).
+
+    Parameters
+    ----------
+    network : netsim.Network
+    inputs : list of str
+        Inputs exposed to python-control (the others keep their defaults).
+    outputs : list of str
+        Signals exposed as outputs (states, variables or inputs).
+    name : str, optional
+        System name (default: the network's).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States, inputs and outputs named with :func:`control_name`; usable with
+        ``control.input_output_response`` (pass ``solve_ivp_method="BDF"``:
+        the model is stiff), ``control.find_operating_point`` and
+        ``control.interconnect``.
+    """
+    import control
+
+    asm = network.assemble()
+    inputs, outputs = list(inputs), list(outputs)
+    _names_check(asm, inputs, "to_control inputs", asm.input_index)
+    allowed = set(asm.state_index) | set(asm.input_index) | set(asm.variable_names)
+    _names_check(asm, outputs, "to_control outputs", allowed)
+    uidx = np.array([asm.input_index[k] for k in inputs], dtype=np.intp)
+    u0 = asm.u0.copy()
+
+    def full_u(u):
+        uf = u0.copy()
+        uf[uidx] = np.asarray(u, dtype=float).reshape(-1)[: len(uidx)]
+        return uf
+
+    def updfcn(t, x, u, params):
+        return asm.rhs(t, np.asarray(x, dtype=float), full_u(u))
+
+    state_out = [asm.state_index.get(o) for o in outputs]
+
+    def outfcn(t, x, u, params):
+        x = np.asarray(x, dtype=float)
+        uf = full_u(u)
+        y = np.empty(len(outputs))
+        need = [i for i, s in enumerate(state_out) if s is None]
+        outs = asm.evaluate(x, uf, want_outputs=True)[1] if need else {}
+        for i, o in enumerate(outputs):
+            if state_out[i] is not None:
+                y[i] = x[state_out[i]]
+            elif o in asm.input_index:
+                y[i] = uf[asm.input_index[o]]
+            else:
+                y[i] = outs[o]
+        return y
+
+    return control.nlsys(updfcn, outfcn,
+                         states=_control_names(asm.state_names, "states"),
+                         inputs=_control_names(inputs, "inputs"),
+                         outputs=_control_names(outputs, "outputs"),
+                         name=name or network.name)
