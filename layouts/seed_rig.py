@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import netsim
 from components import Atmosphere, BrakeChamber, Modulator, Supply
+from components.averaged_modulator import AveragedModulator
 from netsim.signals import Pulses, Schedule
 
 P_SUPPLY = 951e3
@@ -38,6 +39,7 @@ DEFAULTS = dict(
     exhaust_area=30e-6,  # assumed: 6.2 mm bore exhaust passage
     cd=0.8,              # assumed constant discharge coefficient
     thermal="isentropic",  # the seed's choice
+    modulator="three-state",  # or "averaged": the duty-ratio model (input mod.duty), for linearization
 )
 
 
@@ -53,7 +55,14 @@ def build(**overrides) -> netsim.Network:
         "brake_control": {"input": "mod.command", "applied": 1.0, "released": -1.0},
     })
     net.add(Supply("supply", pressure=c["supply_pressure"], temperature=c["temperature"]))
-    net.add(Modulator("mod", supply_area=c["supply_area"], exhaust_area=c["exhaust_area"], cd=c["cd"]))
+    if c["modulator"] == "three-state":
+        net.add(Modulator("mod", supply_area=c["supply_area"], exhaust_area=c["exhaust_area"], cd=c["cd"]))
+    elif c["modulator"] == "averaged":
+        net.add(AveragedModulator("mod", supply_area=c["supply_area"], exhaust_area=c["exhaust_area"], cd=c["cd"]))
+        net.meta["brake_control"] = {"input": "mod.duty", "applied": 1.0, "released": 0.0}
+    else:
+        raise netsim.ParameterError(f"seed_rig.build: modulator must be 'three-state' or 'averaged', "
+                                    f"not {c['modulator']!r}")
     net.add(BrakeChamber.type30("chamber", pressure=c["chamber_pressure"], temperature=c["temperature"],
                                 p_atm=c["atmosphere"], thermal=c["thermal"]))
     net.add(Atmosphere("atm", pressure=c["atmosphere"], temperature=c["temperature"]))

@@ -199,3 +199,26 @@ def test_bode_and_margins(tmp_path):
     gm, pm, *_ = ct.stability_margins(loop)
     assert m["phase_margin"] == pytest.approx(pm) and m["gain_margin"] == pytest.approx(gm)
     assert m["phase_margin"] > 30
+
+
+def test_seed_rig_averaged_modulator_small_step():
+    """Seed rig with the duty-ratio (averaged PWM) modulator at d = 0.6: air flows
+    supply -> chamber -> exhaust, the chamber settles near 842 kPa. A 1 % duty
+    step (0.6 -> 0.606): the linear model's step response follows the nonlinear
+    deviation of chamber.p within 5 % of its peak over 0.5 s (the piston sticks
+    by Coulomb friction at the operating point, a kink the linearization reports),
+    and its DC gain equals the static gain of two solved operating points."""
+    from layouts import seed_rig
+
+    net = seed_rig.build(modulator="averaged")
+    op = net.operating_point(inputs={"mod.duty": 0.6})
+    assert op.converged and 7e5 < op["chamber.p"] < 9.51e5
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", netsim.LinearizationWarning)
+        lin = net.linearize(["mod.duty"], ["chamber.p"], at=op)
+    res = net.simulate(t_end=0.5, output_step=1e-3, inputs={"mod.duty": Step(0.0, 0.6, 0.606)}, initial=op)
+    dy = res["chamber.p"] - op["chamber.p"]
+    yl = ct.step_response(lin, res.time).outputs.squeeze() * 0.006
+    assert np.max(np.abs(dy - yl)) < 0.05 * np.max(np.abs(dy))
+    op2 = net.operating_point(inputs={"mod.duty": 0.606})
+    assert float(ct.dcgain(lin)) == pytest.approx((op2["chamber.p"] - op["chamber.p"]) / 0.006, rel=0.02)
