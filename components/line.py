@@ -1,0 +1,538 @@
+"""A pneumatic line (tube or hose): lumped transmission line or the seed's low-pass filter.
+
+Two models (physics.md section 9):
+
+``model="lumped"`` (default)
+    A ladder of N segments on a staggered grid: N pressure nodes (compliances)
+    ``p0 .. p{N-1}`` and mass-flow states (inertances with friction) on the
+    faces between them. Pressure waves travel at the speed of sound and reflect
+    at closed or open ends; the line's own volume is part of the network.
+``model="lowpass"``
+    The seed's "long line approximation": a first-order filter (optionally
+    behind a cascade of first-order delay stages) on the inlet pressure drives
+    an orifice of the line's bore area into the far volume. Cheap (one to a few
+    states), tunable to measurements, no line volume, no waves.
+
+When to prefer which
+--------------------
+Use ``lumped`` when wave effects or the line's volume matter: lines whose
+transit time L/c is not small against the valve and chamber time scales (a
+10 m line: 29 ms), fast valves (ABS modulators switching in 3-40 ms, physics.md
+sec. 6), dead-end overshoot, resonance of ABS cycling with the line
+(quarter-wave frequency c/(4L) = 8.7 Hz at 10 m), and lines whose volume is
+comparable to the end volumes (10 m of 13 mm bore hold 1.33 L, about a Type 30
+chamber at full stroke). Use ``lowpass`` for fast system-level runs where a
+line is short against its end volumes, or where tau and delay have been tuned
+to measured responses (the seed's practice); it cannot reflect, resonate or
+store air.
+
+References
+----------
+.. [1] Acarman et al., SAE 2000-01-3414, 2000 (long line approximation by a tuned low-pass filter).
+.. [2] Binder, R. C., Schuder, C. B., "The influence of tubing on pneumatic
+   transmission lines", Trans. ASME 1959 (transmission-line theory).
+.. [3] White, F. M., Fluid Mechanics, 7th ed., McGraw-Hill 2011, sec. 6.4-6.6
+   (Hagen-Poiseuille law, Blasius smooth-pipe correlation f = 0.3164 Re^-0.25,
+   valid for 4e3 < Re < 1e5).
+.. [4] SAE J1402 (air brake hose) and SAE J844 (nylon air brake tubing):
+   bores of the common sizes, see :data:`HOSE_BORE`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal, Optional
+
+import numpy as np
+
+from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
+from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_mass_flow)
+from netsim.units import INCH
+
+__all__ = ["Line", "LineParams", "HOSE_BORE", "MAX_SEGMENTS", "POINTS_PER_WAVELENGTH"]
+
+HOSE_BORE = {"3/8": 0.375 * INCH, "1/2": 0.5 * INCH, "5/8": 0.625 * INCH}
+"""Nominal bores [m] of SAE J1402 air brake hose, named by the hose size in
+inches (the size is the nominal inside diameter): 3/8 in = 9.5 mm (~10 mm),
+1/2 in = 12.7 mm (~13 mm), 5/8 in = 15.9 mm. The ECE R13 coupling-head test
+pipe is 13 mm bore (physics.md sec. 10)."""
+
+MAX_SEGMENTS = 400
+"""Largest number of segments of a lumped line [-] (beyond it the ODE gets large
+and the per-component dense Jacobian block expensive; lower ``f_max``)."""
+
+POINTS_PER_WAVELENGTH = 10.0
+"""Segments per wavelength at ``f_max`` when N is chosen automatically [-]."""
+
+_BLASIUS_CROSS = 64.0 / 0.3164  # Re^0.75 at which Blasius equals 64/Re (Re = 1187)
+_P_FLOOR = 100.0  # Pa: floor for temperature and density of a node driven to ~0 Pa
+
+
+Model = Literal["lumped", "lowpass"]
+Ends = Literal["flow-flow", "volume-flow", "flow-volume", "volume-volume"]
+Thermal = Literal["isentropic", "isothermal"]
+
+_LUMPED_ONLY = ("f_max", "segments", "viscosity", "turbulent", "thermal", "damping")
+_LOWPASS_ONLY = ("tau", "delay", "delay_stages", "cd", "b_lam")
+
+
+class LineParams(Parameters):
+    length: float = param(unit="m", gt=0.0, le=1000.0,
+                          doc="Length L of the line (tractor: foot valve to rear axle ~5-10 m; "
+                              "tractor-trailer gladhand to trailer axles ~10-15 m)")
+    bore: float = param(unit="m", gt=0.0, le=0.1,
+                        doc="Inside diameter d; SAE J1402 hose 3/8 in ~ 9.5 mm, 1/2 in ~ 12.7 mm (HOSE_BORE)")
+    model: Model = param("lumped", unit="-",
+                         doc="'lumped' transmission-line ladder or the seed's 'lowpass' filter (module docstring)")
+    ends: Ends = param("flow-flow", unit="-",
+                       doc="Port kinds of ends a and b: 'flow' joins a volume (tank, chamber); 'volume' is the "
+                           "line's own end compliance and joins a flow element (valve, orifice)")
+    thermal: Thermal = param("isentropic", unit="-",
+                             doc="Compliance of the segments (lumped): 'isentropic' (wave speed sqrt(gamma R T), "
+                                 "the acoustically correct one) or 'isothermal' (sqrt(R T), slow processes)")
+    pressure: float = param(101325.0, unit="Pa", gt=0.0,
+                            doc="Initial absolute pressure along the line (reference P_0 of the isentropic model)")
+    temperature: float = param(293.15, unit="K", gt=0.0,
+                               doc="Initial gas temperature (reference T_0 of the isentropic model; sets c for N)")
+    f_max: float = param(200.0, unit="Hz", gt=0.0, le=1e5,
+                         doc="Highest frequency to be resolved by the lumped ladder; N is chosen so that a "
+                             "segment is at most c/(10 f_max) long (assumed default: valve switching in "
+                             "3-50 ms puts the brake-signal content below ~100-200 Hz)")
+    segments: Optional[int] = param(None, unit="-", ge=1, le=MAX_SEGMENTS,
+                                    doc="Number N of pressure nodes (lumped); None chooses it from f_max")
+    viscosity: float = param(1.8e-5, unit="Pa s", gt=0.0, le=1e-3,
+                             doc="Dynamic viscosity mu of air (1.81e-5 Pa s at 20 C, 1.84e-5 at 25 C; "
+                                 "nearly independent of pressure)")
+    turbulent: bool = param(True, unit="-",
+                            doc="Add the turbulent (Blasius) friction at high Reynolds number; False: laminar only")
+    damping: float = param(0.5, unit="-", ge=0.0, le=5.0,
+                           doc="Numerical damping ratio of the shortest ladder mode (lumped): a damper of time "
+                               "constant damping*h/c in parallel with every compliance; damps the ladder's "
+                               "spurious ringing behind a step front (0.16 of it at f_max; assumed default 0.5)")
+    tau: Optional[float] = param(None, unit="s", gt=0.0, le=100.0,
+                                 doc="Time constant of the low-pass filter (lowpass); None: the acoustic transit "
+                                     "time L/c (assumed: the seed tuned it to data and gives no value)")
+    delay: float = param(0.0, unit="s", ge=0.0, le=100.0,
+                         doc="Mean transport delay ahead of the filter (lowpass), as a cascade of first-order "
+                             "stages; 0: none")
+    delay_stages: int = param(4, unit="-", ge=1, le=50,
+                              doc="Number n of first-order stages of the delay cascade (each delay/n)")
+    cd: float = param(0.8, unit="-", gt=0.0, le=1.0,
+                      doc="Discharge coefficient of the bore-area flow element (lowpass); 0.8 as the seed's orifices")
+    b_lam: float = param(B_LAM_DEFAULT, unit="-", gt=R_CRIT, lt=1.0,
+                         doc="Laminar threshold pressure ratio of the bore-area flow element (lowpass), physics.md sec. 1")
+
+
+class Line(Component):
+    """A pneumatic line with ends ``a`` and ``b``.
+
+    Parameters
+    ----------
+    name : str
+    length : float
+        Length L [m].
+    bore : float
+        Inside diameter d [m] (:data:`HOSE_BORE` for SAE J1402 sizes).
+    model : {"lumped", "lowpass"}
+        Line model, see below and the module docstring for which to prefer.
+    ends : {"flow-flow", "volume-flow", "flow-volume", "volume-volume"}
+        Port kinds of ``a`` and ``b``. A ``flow`` end joins a volume port (a
+        tank, a chamber, a junction); a ``volume`` end is the line's own end
+        node (half a segment of compliance) and joins flow ports (a valve, a
+        modulator, an orifice). ``lowpass`` needs ``"flow-flow"``.
+    thermal : {"isentropic", "isothermal"}
+        Compliance law of the segments [-] (lumped).
+    pressure : float
+        Initial absolute pressure [Pa], default 101325.0.
+    temperature : float
+        Initial temperature [K], default 293.15.
+    f_max : float
+        Frequency of interest [Hz], default 200 (lumped, sets N).
+    segments : int, optional
+        Number N of pressure nodes (lumped), overriding ``f_max``.
+    viscosity : float
+        Dynamic viscosity of air [Pa s], default 1.8e-5.
+    turbulent : bool
+        Include the Blasius turbulent friction [-], default True.
+    damping : float
+        Numerical damping ratio beta of the shortest ladder mode [-], default 0.5 (lumped).
+    tau : float, optional
+        Filter time constant [s] (lowpass), default L/c.
+    delay : float
+        Mean transport delay [s] (lowpass), default 0.
+    delay_stages : int
+        Stages of the delay cascade [-] (lowpass), default 4.
+    cd : float
+        Discharge coefficient of the bore flow element [-] (lowpass), default 0.8.
+    b_lam : float
+        Laminar threshold pressure ratio [-] (lowpass), default 0.999.
+
+    Notes
+    -----
+    **Lumped model.** Bore area A = pi d^2 / 4. The line is cut into a
+    staggered grid of N pressure nodes i = 0..N-1 and N+1 faces j = 0..N, face
+    j between node j-1 and node j; face 0 is end ``a``, face N end ``b``.
+
+    - A *flow* end is a face whose mass flow is a state (``mdot0`` resp.
+      ``mdot{N}``), driven by the pressure of the external node across half a
+      segment; the first node is a full segment.
+    - A *volume* end is a node at the very end of the line (half a segment of
+      volume); its face flow is the net inflow from the flow elements connected
+      to it (not a state).
+
+    The segment length h follows from L = (N - n_vol / 2) h, n_vol the number
+    of volume ends, so that the node volumes sum to A L and the face lengths
+    to L exactly (``volume-volume`` needs N >= 2). Per node (compliance, the
+    thermal law of physics.md sec. 4 in a rigid volume V_i = A h w_i, w_i = 1
+    or 1/2):
+
+    .. math:: \\frac{dp_i}{dt} = \\frac{k R T_i}{V_i}(\\dot m_i - \\dot m_{i+1}),
+        \\quad k = \\gamma,\\ T_i = T_0 (p_i/P_0)^{(\\gamma-1)/\\gamma} \\text{ (isentropic)};
+        \\quad k = 1,\\ T_i = T_0 \\text{ (isothermal)}
+
+    per face with length l_j (h inside, h/2 at a flow end), inertance plus friction:
+
+    .. math:: \\frac{d\\dot m_j}{dt} = \\frac{A}{l_j}\\left(p_{j-1} - p_j - \\Delta p_{f,j}\\right),
+        \\qquad \\Delta p_{f} = \\frac{128 \\mu l}{\\pi d^4} \\frac{\\dot m}{\\rho}
+        \\sqrt{1 + \\left(\\frac{Re^{3/4}}{202.3}\\right)^2},
+        \\quad Re = \\frac{4 |\\dot m|}{\\pi d \\mu}
+
+    with rho the mean density of the two nodes beside the face (p_{-1}, p_N are
+    the external nodes at flow ends). The friction factor is the smooth blend
+    f = sqrt(f_lam^2 + f_Blasius^2) of the laminar 64/Re (Hagen-Poiseuille) and
+    the Blasius 0.3164 Re^-1/4: laminar for Re << 1200 (where the two cross),
+    Blasius within 2 % for Re > 1e4, monotone and smooth in between (the
+    real transition near Re = 2300 is not resolved; the Blasius law itself is
+    for smooth pipes up to Re ~ 1e5 and reads ~10 % low at Re ~ 5e5).
+    ``turbulent=False`` keeps the laminar term only. The convective momentum
+    flux is neglected (acoustic, low-Mach approximation), so the wave speed
+    is c = sqrt(k R T): 346 m/s at 298 K (isentropic), and a step reaches
+    the far end of a 10 m line after L/c = 29 ms and reflects at a closed end.
+
+    Choice of N: a lumped LC ladder has the dispersion relation
+    omega = (2c/h) sin(kh/2). With ``segments`` unset, N is the smallest number
+    giving h <= c / (10 f_max) (10 segments per wavelength at f_max): the
+    phase speed at f_max is then 1.6 % low and the ladder's cut-off frequency
+    c/(pi h) is 3.2 f_max. A 10 m line at 293 K with f_max = 200 Hz gets
+    N = 59.
+
+    Numerical damping: a step excites every ladder mode, and the modes near
+    the cut-off, which travel too slowly (dispersion), ring behind the front;
+    at a closed end a loss-free ladder peaks at about 2.6 times the step
+    instead of 2, and the solver has to follow the ringing with tiny steps.
+    The faces therefore see p_i + tau_d dp_i/dt instead of p_i (a Kelvin-Voigt
+    damper in parallel with each compliance, tau_d = beta h / c, beta =
+    ``damping``): a harmonic wave of angular frequency omega is damped with
+    ratio omega tau_d / 2, i.e. beta for the shortest mode (omega = 2c/h),
+    0.31 beta at f_max and 0.031 beta at f_max / 10. Mass is untouched (the
+    continuity equations are exact) and steady states are not affected
+    (dp/dt = 0). With beta = 0.5 a 10 m, 10 mm laminar line peaks at 1.99
+    times a 50 kPa step at its closed end and runs about ten times faster
+    than with beta = 0. ``damping=0`` gives the plain ladder.
+
+    **Low-pass model.** No volume. The virtual pressure p_f follows the
+    pressure p_a of the node at ``a``:
+
+    .. math:: \\tau \\frac{dp_f}{dt} = p_{in} - p_f,
+
+    with p_in = p_a, or, with ``delay`` > 0, the output of n first-order
+    stages ``p_d0 .. p_d{n-1}`` of time constant delay/n each
+    (d p_dk/dt = (p_d{k-1} - p_dk) n / delay, p_d{-1} = p_a): a cascade with
+    the same total mean delay as a pure transport delay (its impulse response
+    is the Erlang density of mean ``delay`` and standard deviation
+    delay/sqrt(n), tending to the pure delay as n grows). The mass flow
+    from p_f (at the temperature of node a) to node b is the orifice law of
+    :func:`netsim.gas.orifice_mass_flow` with effective area cd * A, and the
+    same flow is drawn from node a, so mass and energy are conserved. For
+    constant p_a and no delay, p_f(t) = p_a + (p_f(0) - p_a) exp(-t/tau).
+
+    **Ports** ``a`` and ``b``, kinds per ``ends``.
+    **States** lumped: ``p0 .. p{N-1}`` [Pa], ``mdot{j}`` [kg/s] for every
+    face that is a state (j = 1..N-1, plus 0 and N at flow ends);
+    lowpass: ``p_d0 .. p_d{n-1}`` (if delay > 0) and ``p_f`` [Pa].
+    **Variables** ``mdot_a`` (flow into the line at a), ``mdot_b`` (flow out of
+    the line at b) [kg/s], ``p_a``, ``p_b`` [Pa] (pressures at the two ends),
+    ``mass`` [kg] (air in the line; 0 for lowpass), ``p_f`` [Pa] (lowpass).
+    No inputs.
+
+    Examples
+    --------
+    >>> ln = Line("hose", length=10.0, bore=HOSE_BORE["1/2"])
+    >>> ln.n_segments, [s.name for s in ln.state_specs()][:3]
+    (59, ['p0', 'p1', 'p2'])
+    >>> [(p.name, p.kind) for p in Line("x", length=2.0, bore=0.01, ends="volume-flow").port_specs()]
+    [('a', 'volume'), ('b', 'flow')]
+    """
+
+    Params = LineParams
+
+    def __init__(self, name: str, length: float, bore: float, model: Model = "lumped", **kw):
+        super().__init__(name, length=length, bore=bore, model=model, **kw)
+
+    # ------------------------------------------------------------ checks
+    def check(self):
+        p = self.params
+        given = p.model_fields_set
+        if p.model == "lumped":
+            wrong = [k for k in _LOWPASS_ONLY if k in given]
+            if wrong:
+                self.fail(f"{', '.join(wrong)} only apply to model='lowpass' (this line is 'lumped')")
+        else:
+            wrong = [k for k in _LUMPED_ONLY if k in given]
+            if wrong:
+                self.fail(f"{', '.join(wrong)} only apply to model='lumped' (this line is 'lowpass')")
+            if p.ends != "flow-flow":
+                self.fail(f"model='lowpass' has no volume of its own, so ends must be 'flow-flow', not {p.ends!r}; "
+                          "use model='lumped' to join flow elements directly")
+            if "delay_stages" in given and p.delay == 0.0:
+                self.fail("delay_stages is set but delay = 0 s; give a delay > 0 or drop delay_stages")
+        if p.bore > p.length:
+            self.fail(f"bore ({p.bore} m) is larger than the length ({p.length} m); check the units (m)")
+        self._n = self._choose_segments() if p.model == "lumped" else 0
+
+    @property
+    def n_vol_ends(self) -> int:
+        """Number of ends of kind ``volume`` (0, 1 or 2)."""
+        return self.params.ends.split("-").count("volume")
+
+    @property
+    def wave_speed(self) -> float:
+        """Speed of sound sqrt(k R T_0) of the line's gas at its initial temperature [m/s]
+        (k = gamma, or 1 for an isothermal lumped line)."""
+        p = self.params
+        k = 1.0 if (p.model == "lumped" and p.thermal == "isothermal") else GAMMA
+        return math.sqrt(k * R_AIR * p.temperature)
+
+    @property
+    def transit_time(self) -> float:
+        """Acoustic transit time L / c [s]."""
+        return self.params.length / self.wave_speed
+
+    @property
+    def n_segments(self) -> int:
+        """Number N of pressure nodes of the lumped ladder (0 for lowpass)."""
+        return self._n
+
+    @property
+    def segment_length(self) -> float:
+        """Segment length h = L / (N - n_vol/2) [m] (lumped)."""
+        return self.params.length / (self._n - 0.5 * self.n_vol_ends)
+
+    @property
+    def tau_effective(self) -> float:
+        """Filter time constant [s]: ``tau``, or L/c when not given (lowpass)."""
+        return self.params.tau if self.params.tau is not None else self.transit_time
+
+    def _choose_segments(self) -> int:
+        p = self.params
+        nv = self.n_vol_ends
+        if p.segments is not None:
+            if nv == 2 and p.segments < 2:
+                self.fail("ends='volume-volume' needs segments >= 2 (one node at each end)")
+            return int(p.segments)
+        h_max = self.wave_speed / (POINTS_PER_WAVELENGTH * p.f_max)
+        n = max(int(math.ceil(p.length / h_max - 1e-9 + 0.5 * nv)), 2 if nv == 2 else 1)
+        if n > MAX_SEGMENTS:
+            self.fail(f"f_max = {p.f_max:g} Hz needs {n} segments for a {p.length:g} m line "
+                      f"(more than {MAX_SEGMENTS}); lower f_max or give segments=")
+        return n
+
+    # ------------------------------------------------------------ declarations
+    def port_specs(self):
+        ka, kb = self.params.ends.split("-")
+        doc = {"flow": "joins a volume port (tank, chamber, junction)",
+               "volume": "the line's end node; joins flow ports (valve, orifice)"}
+        return (PortSpec("a", ka, "end a: " + doc[ka]), PortSpec("b", kb, "end b: " + doc[kb]))
+
+    def _faces(self) -> list[int]:
+        """Indices j of the faces whose mass flow is a state."""
+        ka, kb = self.params.ends.split("-")
+        n = self._n
+        faces = list(range(1, n))
+        if ka == "flow":
+            faces.insert(0, 0)
+        if kb == "flow":
+            faces.append(n)
+        return faces
+
+    def state_specs(self):
+        p = self.params
+        if p.model == "lowpass":
+            s = ()
+            if p.delay > 0.0:
+                s = tuple(StateSpec(f"p_d{k}", "Pa", f"output of delay stage {k}", scale=1e5)
+                          for k in range(p.delay_stages))
+            return s + (StateSpec("p_f", "Pa", "filtered (virtual) inlet pressure", scale=1e5),)
+        A = 0.25 * math.pi * p.bore**2
+        # nominal mass flow: choked flow of the bore at 1 bar (atol of a flow state)
+        m_scale = 0.0404 * 1e5 * A / math.sqrt(p.temperature)
+        return (tuple(StateSpec(f"p{i}", "Pa", f"pressure of node {i}", scale=1e5) for i in range(self._n))
+                + tuple(StateSpec(f"mdot{j}", "kg/s", f"mass flow through face {j} (towards b)", scale=m_scale)
+                        for j in self._faces()))
+
+    def variable_specs(self):
+        v = (VariableSpec("mdot_a", "kg/s", "mass flow into the line at end a"),
+             VariableSpec("mdot_b", "kg/s", "mass flow out of the line at end b"),
+             VariableSpec("p_a", "Pa", "pressure at end a"),
+             VariableSpec("p_b", "Pa", "pressure at end b"),
+             VariableSpec("mass", "kg", "mass of air in the line (0 for lowpass)"))
+        if self.params.model == "lowpass":
+            v += (VariableSpec("p_f", "Pa", "filtered (virtual) inlet pressure"),)
+        return v
+
+    def initial_state(self):
+        p = self.params
+        return {s.name: (p.pressure if s.unit == "Pa" else 0.0) for s in self.state_specs()}
+
+    # ------------------------------------------------------------ kernels
+    @classmethod
+    def prepare(cls, g):
+        c0 = g.components[0]
+        q = g.p
+        q["A"] = 0.25 * np.pi * q.bore**2
+        g.opt["flow_a"], g.opt["flow_b"] = (k == "flow" for k in g.opt.ends.split("-"))
+        if g.opt.model == "lowpass":
+            q["tau_eff"] = np.array([c.tau_effective for c in g.components])
+            q["cda"] = q.cd * q.A
+            g.opt["n_delay"] = int(c0.params.delay_stages) if c0.params.delay > 0.0 else 0
+            if g.opt.n_delay:
+                q["tau_stage"] = q.delay / g.opt.n_delay
+            return
+        n = c0.n_segments
+        g.opt["N"] = n
+        g.opt["faces"] = np.array(c0._faces(), dtype=np.intp)
+        h = np.array([c.segment_length for c in g.components])
+        w = np.ones(n)
+        lw = np.ones(n + 1)
+        if g.opt.flow_a:
+            lw[0] = 0.5
+        else:
+            w[0] -= 0.5
+        if g.opt.flow_b:
+            lw[n] = 0.5
+        else:
+            w[n - 1] -= 0.5
+        q["V"] = (q.A * h)[:, None] * w[None, :]                       # (n_inst, N)
+        ell = h[:, None] * lw[None, :]                                  # (n_inst, N+1)
+        q["A_ell"] = q.A[:, None] / ell
+        q["r_lam"] = 128.0 * q.viscosity[:, None] * ell / (np.pi * q.bore[:, None] ** 4)
+        q["re_per_mdot"] = 4.0 / (np.pi * q.bore * q.viscosity)
+        g.opt["k"] = GAMMA if g.opt.thermal == "isentropic" else 1.0
+        q["tau_d"] = q.damping * h / np.array([c.wave_speed for c in g.components])
+        g.opt["damped"] = bool(np.any(q.tau_d > 0.0))
+
+    @classmethod
+    def _nodes(cls, g, x):
+        """Node pressures and temperatures, shape (..., n_inst, N)."""
+        N = g.opt.N
+        p = np.stack([x[f"p{i}"] for i in range(N)], axis=-1)
+        T0 = g.p.temperature[:, None]
+        if g.opt.thermal == "isentropic":
+            pr = np.maximum(p, _P_FLOOR) / g.p.pressure[:, None]
+            T = T0 * pr ** ((GAMMA - 1.0) / GAMMA)
+        else:
+            T = np.broadcast_to(T0, p.shape)
+        return p, T
+
+    @classmethod
+    def node_state(cls, g, x, u):
+        if g.opt.model == "lowpass":
+            return {}, {}
+        p, T = cls._nodes(g, x)
+        P, Tn = {}, {}
+        if not g.opt.flow_a:
+            P["a"], Tn["a"] = p[..., 0], T[..., 0]
+        if not g.opt.flow_b:
+            P["b"], Tn["b"] = p[..., -1], T[..., -1]
+        return P, Tn
+
+    @classmethod
+    def _lowpass_flow(cls, g, x, P, T):
+        m = orifice_mass_flow(x["p_f"], T["a"], P["b"], T["b"], g.p.cda, g.p.b_lam)
+        H = CP_AIR * np.where(m >= 0.0, T["a"], T["b"]) * m
+        return m, H
+
+    @classmethod
+    def port_flows(cls, g, x, u, P, T):
+        if g.opt.model == "lowpass":
+            m, H = cls._lowpass_flow(g, x, P, T)
+            return {"a": m, "b": -m}, {"a": H, "b": -H}
+        if not (g.opt.flow_a or g.opt.flow_b):
+            return {}, {}
+        p, Tn = cls._nodes(g, x)
+        m, H = {}, {}
+        if g.opt.flow_a:
+            ma = x["mdot0"]
+            m["a"] = ma
+            H["a"] = CP_AIR * np.where(ma >= 0.0, T["a"], Tn[..., 0]) * ma
+        if g.opt.flow_b:
+            mb = x[f"mdot{g.opt.N}"]
+            m["b"] = -mb
+            H["b"] = -CP_AIR * np.where(mb >= 0.0, Tn[..., -1], T["b"]) * mb
+        return m, H
+
+    @classmethod
+    def _face_flows(cls, g, x, m):
+        """Mass flows through all faces 0..N, shape (..., n_inst, N+1)."""
+        N = g.opt.N
+        ref = x["p0"]
+        F = np.empty(ref.shape + (N + 1,))
+        for j in range(1, N):
+            F[..., j] = x[f"mdot{j}"]
+        F[..., 0] = x["mdot0"] if g.opt.flow_a else m["a"]
+        F[..., N] = x[f"mdot{N}"] if g.opt.flow_b else -m["b"]
+        return F
+
+    @classmethod
+    def friction(cls, g, mdot, rho, r_lam):
+        """Friction pressure drop [Pa] of faces carrying ``mdot`` at density ``rho``
+        (laminar Hagen-Poiseuille times the smooth Blasius blend factor)."""
+        dp = r_lam * mdot / rho
+        if g.opt.turbulent:
+            re = np.abs(mdot) * g.p.re_per_mdot[:, None]
+            dp = dp * np.sqrt(1.0 + (re**0.75 / _BLASIUS_CROSS) ** 2)
+        return dp
+
+    @classmethod
+    def derivatives(cls, g, x, u, P, T, m, H):
+        if g.opt.model == "lowpass":
+            d = {}
+            src = P["a"]
+            for k in range(g.opt.n_delay):
+                d[f"p_d{k}"] = (src - x[f"p_d{k}"]) / g.p.tau_stage
+                src = x[f"p_d{k}"]
+            d["p_f"] = (src - x["p_f"]) / g.p.tau_eff
+            return d
+        q = g.p
+        N = g.opt.N
+        p, Tn = cls._nodes(g, x)
+        F = cls._face_flows(g, x, m)
+        dp = g.opt.k * R_AIR * Tn * (F[..., :-1] - F[..., 1:]) / q.V
+        # momentum of the state faces: left / right pressures and densities
+        faces = g.opt.faces
+        pl = np.concatenate([P["a"][..., None], p], axis=-1)[..., faces]
+        pr = np.concatenate([p, P["b"][..., None]], axis=-1)[..., faces]
+        Tl = np.concatenate([T["a"][..., None], Tn], axis=-1)[..., faces]
+        Tr = np.concatenate([Tn, T["b"][..., None]], axis=-1)[..., faces]
+        rho = 0.5 * (np.maximum(pl, _P_FLOOR) / Tl + np.maximum(pr, _P_FLOOR) / Tr) / R_AIR
+        Ff = F[..., faces]
+        if g.opt.damped:
+            # Kelvin-Voigt damper in every compliance: the faces see p + tau_d dp/dt
+            pe = p + q.tau_d[:, None] * dp
+            pl = np.concatenate([P["a"][..., None], pe], axis=-1)[..., faces]
+            pr = np.concatenate([pe, P["b"][..., None]], axis=-1)[..., faces]
+        dF = q.A_ell[:, faces] * (pl - pr - cls.friction(g, Ff, rho, q.r_lam[:, faces]))
+        d = {f"p{i}": dp[..., i] for i in range(N)}
+        d.update({f"mdot{j}": dF[..., k] for k, j in enumerate(faces)})
+        return d
+
+    @classmethod
+    def outputs(cls, g, x, u, P, T, m, H):
+        if g.opt.model == "lowpass":
+            mab, _ = cls._lowpass_flow(g, x, P, T)
+            return {"mdot_a": mab, "mdot_b": mab, "p_a": P["a"], "p_b": P["b"],
+                    "mass": np.zeros_like(mab), "p_f": x["p_f"]}
+        p, Tn = cls._nodes(g, x)
+        F = cls._face_flows(g, x, m)
+        mass = np.sum(p * g.p.V / (R_AIR * Tn), axis=-1)
+        return {"mdot_a": F[..., 0], "mdot_b": F[..., -1], "p_a": P["a"], "p_b": P["b"], "mass": mass}
