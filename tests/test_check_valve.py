@@ -84,9 +84,8 @@ def test_opens_above_crack_and_settles_at_supply_minus_crack():
 def test_bobtail_tank_keeps_its_pressure_when_the_source_drops():
     """A bobtail's supply (wet) tank and its protected service tank, both at
     120 psig, joined by a check valve. A fault (a 100 mm^2 leak, a broken 3/8 in
-    line) empties the wet
-    tank to atmosphere within a few seconds: behind the check valve the service
-    tank keeps its pressure exactly. With a plain orifice in place of the check
+    line) empties the wet tank to atmosphere within a few seconds: behind the
+    check valve the service tank keeps its pressure exactly. With a plain orifice in place of the check
     valve (the counterfactual) the service tank would empty with it, which is
     why the tanks have check valves."""
     def run(valve):
