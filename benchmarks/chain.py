@@ -76,7 +76,7 @@ def main(argv=None):
     ap.add_argument("--n", type=int, nargs="+", default=[10, 40, 160])
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", nargs="+", default=["BDF"])
+    ap.add_argument("--methods", nargs="+", default=["CVODE"])
     args = ap.parse_args(argv)
     rows = [run(n, args.t_end, args.repeat, m) for m in args.methods for n in args.n]
     print(f"chain benchmark, {platform.processor() or platform.machine()}, python {platform.python_version()}, "

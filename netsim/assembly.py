@@ -155,20 +155,92 @@ class Assembly:
 
     # ------------------------------------------------------------------
     def _sparsity(self) -> sp.csc_matrix:
-        """Structural Jacobian pattern from the component graph (distance <= 2)."""
-        G = nx.Graph(self.network.graph)
-        rows_of = {}
-        for j, owner in enumerate(self._state_owner):
-            rows_of.setdefault(owner, []).append(j)
+        """Structural Jacobian pattern from the graph and the components' declarations.
+
+        Each component declares, in its own state order, its internal pattern
+        (:meth:`~netsim.Component.internal_sparsity`, dense by default), the
+        states that touch each port (:meth:`~netsim.Component.port_states`: for
+        a volume port those that set the node's P and T and take its net
+        inflow, for a flow port those whose equations involve the port's flow;
+        all by default) and, for a flow port, the other ports whose node
+        states the flow depends on directly (:meth:`~netsim.Component.feedthrough`;
+        all by default). With the defaults this is the distance-2 rule of the
+        component graph; lines and other spatially resolved components declare
+        banded patterns so that the solver's band stays narrow.
+        """
+        network = self.network
+        first = {}  # component name -> global index of each own state
+        for g in self.groups:
+            for i, c in enumerate(g.components):
+                first[c.name] = np.array([g.offset + k * g.n + i for k in range(len(g.state_names))], dtype=np.intp)
+        comps = network._components
         rows, cols = [], []
-        for name, own in rows_of.items():
-            near = nx.single_source_shortest_path_length(G, name, cutoff=2)
-            for other in near:
-                for j in rows_of.get(other, ()):
-                    rows.extend(own)
-                    cols.extend([j] * len(own))
+
+        def add(r, c_):
+            r, c_ = np.asarray(r, dtype=np.intp), np.asarray(c_, dtype=np.intp)
+            if r.size and c_.size:
+                rr, cc = np.meshgrid(r, c_, indexing="ij")
+                rows.append(rr.ravel())
+                cols.append(cc.ravel())
+
+        def pstates(c, port):
+            idx = c.port_states(port)
+            own = first[c.name]
+            return own if idx is None else own[np.asarray(idx, dtype=np.intp)]
+
+        # the node behind every port: its owner's port states
+        node_owner = {}
+        for c in comps.values():
+            for spec in c.port_specs():
+                if spec.kind == "volume":
+                    node_owner[f"{c.name}.{spec.name}"] = (c, spec.name)
+        for c in comps.values():
+            for spec in c.port_specs():
+                if spec.kind == "flow":
+                    (other,) = network.connections(c.get_port(spec.name))
+                    node_owner[f"{c.name}.{spec.name}"] = node_owner[other.path]
+
+        def node_states(c, port):
+            owner, vp = node_owner[f"{c.name}.{port}"]
+            return pstates(owner, vp)
+
+        def flow_deps(f, fp):
+            """States the flow through flow port fp of f depends on."""
+            parts = [pstates(f, fp), node_states(f, fp)]
+            for q in f.feedthrough(fp):
+                parts.append(node_states(f, q))
+            return np.concatenate(parts)
+
+        for c in comps.values():
+            own = first[c.name]
+            if own.size:
+                pat = c.internal_sparsity()
+                if pat is None:
+                    add(own, own)
+                else:
+                    pat = np.asarray(pat, dtype=bool)
+                    r, k = np.nonzero(pat)
+                    rows.append(own[r])
+                    cols.append(own[k])
+                    rows.append(own)
+                    cols.append(own)  # the diagonal always
+            for spec in c.port_specs():
+                r = pstates(c, spec.name)
+                if not r.size:
+                    continue
+                if spec.kind == "flow":
+                    add(r, flow_deps(c, spec.name))
+                else:
+                    for other in network.connections(c.get_port(spec.name)):
+                        add(r, flow_deps(other.component, other.name))
         n = self.n_states
-        return sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+        if not rows:
+            return sp.csc_matrix((n, n))
+        r = np.concatenate(rows)
+        k = np.concatenate(cols)
+        S = sp.csc_matrix((np.ones(r.size), (r, k)), shape=(n, n))
+        S.data[:] = 1.0
+        return S
 
     def _u(self, g: Group, u: np.ndarray) -> dict:
         return {name: u[..., idx] for name, idx in g.input_index.items()}

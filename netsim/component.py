@@ -220,6 +220,22 @@ class Component:
             if isinstance(v, (int, float)) and not isinstance(v, bool)
         }
 
+    # ---------------------------------------------------- Jacobian structure
+    def internal_sparsity(self):
+        """Which own states each own state's derivative depends on: a boolean
+        ``(n_states, n_states)`` array in ``state_specs()`` order, or None (dense)."""
+        return None
+
+    def port_states(self, port: str):
+        """Indices (in ``state_specs()`` order) of the states that touch ``port``,
+        or None for all (see :meth:`netsim.assembly.Assembly._sparsity`)."""
+        return None
+
+    def feedthrough(self, port: str) -> tuple[str, ...]:
+        """For a flow port: the other ports whose node states its flow depends on
+        directly (default: all other ports, as for an orifice)."""
+        return tuple(p.name for p in self.port_specs() if p.name != port)
+
     def input_default(self, name: str) -> float:
         """Value of input ``name`` when no signal is given (the spec's default;
         components override this to default to a parameter, e.g. a supply's
