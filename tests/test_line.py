@@ -330,3 +330,30 @@ def test_hose_bores():
 def test_bad_parameters_give_clear_errors(kw, match):
     with pytest.raises(netsim.ParameterError, match=match):
         Line("ln", **kw)
+
+
+@pytest.mark.parametrize("model, kw", [("lumped", [dict(length=5.0, bore=0.010, segments=10),
+                                                   dict(length=8.0, bore=0.013, segments=10)]),
+                                       ("lowpass", [dict(length=5.0, bore=0.010, tau=0.01),
+                                                    dict(length=8.0, bore=0.013, tau=0.03)])])
+def test_vectorized_over_instances(model, kw):
+    """Lines with the same kernel key (same model, ends and N) share one
+    vectorized kernel call over per-instance parameter arrays: two different
+    lines in one network give the same results as each line alone."""
+    def rig(names):
+        net = netsim.Network("vec")
+        for name, k in names:
+            net.add(Supply(f"s_{name}", pressure=700e3))
+            net.add(Line(name, model=model, **k))
+            net.add(Reservoir(f"t_{name}", volume=1e-3, pressure=101325.0))
+            net.connect(f"s_{name}.port", f"{name}.a")
+            net.connect(f"{name}.b", f"t_{name}.port")
+        return net
+    both = rig([("l1", kw[0]), ("l2", kw[1])])
+    assert sum(g.cls is Line for g in both.assemble().groups) == 1
+    res = both.simulate(t_end=0.1, output_step=1e-3, rtol=1e-8, atol=1e-9)
+    for name, k in (("l1", kw[0]), ("l2", kw[1])):
+        alone = rig([(name, k)]).simulate(t_end=0.1, output_step=1e-3, rtol=1e-8, atol=1e-9)
+        assert np.allclose(res[f"t_{name}.p"], alone[f"t_{name}.p"], rtol=1e-5)
+        assert np.allclose(res[f"{name}.mdot_b"], alone[f"{name}.mdot_b"], rtol=1e-4, atol=1e-6)
+    assert abs(res.final("t_l1.p") - res.final("t_l2.p")) > 1e3  # the two lines do differ
