@@ -380,6 +380,57 @@ class Line(Component):
             v += (VariableSpec("p_f", "Pa", "filtered (virtual) inlet pressure"),)
         return v
 
+    # ------------------------------------------------------------ Jacobian structure
+    def _index(self):
+        """Positions in ``state_specs()`` order: node i -> i, state face j -> N + k."""
+        n = self._n
+        return {j: n + k for k, j in enumerate(self._faces())}
+
+    def internal_sparsity(self):
+        """Banded pattern of the lumped ladder (None, dense, for lowpass).
+
+        dp_i/dt depends on p_i, F_i, F_{i+1}; dF_j/dt on p_{j-1}, p_j, F_j and,
+        through the damped pressures p + tau_d dp/dt, on F_{j-1}, F_{j+1}."""
+        if self.params.model == "lowpass":
+            return None
+        n = self._n
+        face = self._index()
+        S = np.zeros((n + len(face), n + len(face)), dtype=bool)
+        for i in range(n):
+            for j in (i, i + 1):
+                if j in face:
+                    S[i, face[j]] = True
+        for j, r in face.items():
+            S[r, [i for i in (j - 1, j) if 0 <= i < n]] = True
+            for k in (j - 1, j, j + 1):
+                if k in face:
+                    S[r, face[k]] = True
+        return S
+
+    def port_states(self, port):
+        """States touching end ``port``: at a volume end the end node and (with
+        damping) the neighbouring face, which sees the node's net inflow; at a
+        flow end the end face and the first node (whose temperature the
+        outflowing enthalpy carries)."""
+        if self.params.model == "lowpass":
+            return None
+        n = self._n
+        face = self._index()
+        node, j_end, j_in = (0, 0, 1) if port == "a" else (n - 1, n, n - 1)
+        if self.port_spec(port).kind == "flow":
+            return [face[j_end], node]
+        out = [node]
+        if self.params.damping > 0.0 and j_in in face:
+            out.append(face[j_in])
+        return out
+
+    def feedthrough(self, port):
+        """The lumped line's end flows are states: no direct dependence on the
+        other end's node. The lowpass flow depends on both ends' nodes."""
+        if self.params.model == "lowpass":
+            return super().feedthrough(port)
+        return ()
+
     def initial_state(self):
         p = self.params
         return {s.name: (p.pressure if s.unit == "Pa" else 0.0) for s in self.state_specs()}

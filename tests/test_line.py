@@ -357,3 +357,63 @@ def test_vectorized_over_instances(model, kw):
         assert np.allclose(res[f"t_{name}.p"], alone[f"t_{name}.p"], rtol=1e-5)
         assert np.allclose(res[f"{name}.mdot_b"], alone[f"{name}.mdot_b"], rtol=1e-4, atol=1e-6)
     assert abs(res.final("t_l1.p") - res.final("t_l2.p")) > 1e3  # the two lines do differ
+
+
+@pytest.mark.parametrize("ends", ["flow-flow", "volume-flow", "flow-volume", "volume-volume"])
+@pytest.mark.parametrize("model", ["lumped", "lowpass"])
+def test_declared_jacobian_pattern_covers_the_true_one(ends, model):
+    """The line declares a banded Jacobian pattern (internal_sparsity,
+    port_states, feedthrough) so that the solver's band stays narrow. Every
+    entry of a finite-difference Jacobian at a random state with flows in both
+    directions must lie inside the declared pattern (adiabatic tanks, so that
+    the enthalpy flows count too); and the pattern is banded: far fewer entries
+    than a dense block."""
+    if model == "lowpass" and ends != "flow-flow":
+        pytest.skip("lowpass has flow ends only")
+    net = netsim.Network("jac")
+    net.add(Reservoir("t1", volume=1e-3, pressure=700e3, thermal="adiabatic"))
+    net.add(Reservoir("t2", volume=1e-3, pressure=300e3, thermal="adiabatic"))
+    kw = dict(segments=6) if model == "lumped" else dict(delay=0.01, delay_stages=2)
+    net.add(Line("ln", length=5.0, bore=D, ends=ends, model=model, pressure=400e3, **kw))
+    ka, kb = ends.split("-")
+    if ka == "flow":
+        net.connect("t1.port", "ln.a")
+    else:
+        net.add(Orifice("oa", area=20e-6))
+        net.connect("t1.port", "oa.a")
+        net.connect("oa.b", "ln.a")
+    if kb == "flow":
+        net.connect("t2.port", "ln.b")
+    else:
+        net.add(Orifice("ob", area=20e-6))
+        net.connect("ln.b", "ob.a")
+        net.connect("ob.b", "t2.port")
+    asm = net.assemble()
+    rng = np.random.default_rng(1)
+    x = asm.x0.copy()
+    for i, name in enumerate(asm.state_names):
+        if asm.state_units[i] == "Pa":
+            x[i] = rng.uniform(200e3, 800e3)
+        elif asm.state_units[i] == "kg/s":
+            x[i] = rng.uniform(-0.02, 0.02)
+        elif name.endswith(".m"):
+            x[i] *= rng.uniform(0.8, 1.2)
+    # both end flows leave the line, so the tanks' enthalpy inflow carries the line's end temperatures
+    for name, v in (("ln.mdot0", -0.01), ("ln.mdot6", 0.01)):
+        if name in asm.state_index:
+            x[asm.state_index[name]] = v
+    S = asm.jac_sparsity.toarray() != 0
+    n = x.size
+    J = np.zeros((n, n))
+    for k in range(n):
+        h = 1e-6 * max(abs(x[k]), asm.state_scale[k])
+        e = np.zeros(n)
+        e[k] = h
+        J[:, k] = (asm.rhs(0.0, x + e, asm.u0) - asm.rhs(0.0, x - e, asm.u0)) / (2 * h)
+    scale = np.abs(J).max(axis=1, keepdims=True) + 1e-300
+    true = np.abs(J) > 1e-9 * scale
+    missing = [(asm.state_names[r], asm.state_names[c]) for r, c in zip(*np.nonzero(true & ~S))]
+    assert not missing, missing
+    if model == "lumped":
+        own = [i for i, s in enumerate(asm.state_names) if s.startswith("ln.")]
+        assert S[np.ix_(own, own)].sum() < 0.5 * len(own) ** 2
