@@ -96,8 +96,7 @@ def test_static_characteristic_disjoint_paths():
 
 def brake_circuit(with_qr: bool):
     """Foot valve (a modulator: build, then exhaust, 40 mm^2 each way) fed at
-    100 psig -> 6 m of 3/8 in hose (lumped line, 12 segments: resolved to
-    ~70 Hz, enough here and 4x faster than the automatic 35) -> Type 24 chamber, either
+    100 psig -> 6 m of 3/8 in hose (lumped line, automatic N = 35) -> Type 24 chamber, either
     directly or through a QR valve at the chamber whose exhaust is as large as
     the foot valve's (40 mm^2), so that the only difference is where the air
     leaves."""
@@ -105,8 +104,7 @@ def brake_circuit(with_qr: bool):
     net.add(Supply("res", pressure=psig(100.0)))
     net.add(Modulator("fv", supply_area=40e-6, exhaust_area=40e-6))
     net.add(Atmosphere("atm"))
-    net.add(Line("ln", length=6.0, bore=HOSE_BORE["3/8"], ends="volume-volume" if with_qr else "volume-flow",
-                 segments=12))
+    net.add(Line("ln", length=6.0, bore=HOSE_BORE["3/8"], ends="volume-volume" if with_qr else "volume-flow"))
     net.add(BrakeChamber.type24("ch"))
     net.connect("res.port", "fv.supply")
     net.connect("fv.exhaust", "atm.port")
@@ -127,11 +125,11 @@ def test_releases_faster_than_back_through_the_line():
     valve; with it, it leaves next to the chamber. Release time from the foot
     valve's exhaust command to 5 psig in the chamber (the FMVSS 121 S5.3.4
     release criterion): with the QR valve at most 75 % of the time without it
-    (measured: 166 ms vs 292 ms), both within FMVSS's 0.55 s. The applied
+    (measured: 168 ms vs 293 ms), both within FMVSS's 0.55 s. The applied
     pressure is within the QR's differential (1 psi + band) of the non-QR one.
     During apply the exhaust stays shut except for a brief vent when the
     line's pressure wave, reflected from the filled chamber, dips the inlet
-    more than 1 psi below the delivery (~12 ms around 0.27 s, 0.7 % of the
+    more than 1 psi below the delivery (~15 ms around 0.27 s, 0.9 % of the
     applied air): a real effect of a QR valve at the end of a ringing line."""
     t_rel = 0.5
     cmd = Schedule([(0.0, 1), (t_rel, -1)])
