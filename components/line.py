@@ -227,8 +227,13 @@ class Line(Component):
     0.31 beta at f_max and 0.031 beta at f_max / 10. Mass is untouched (the
     continuity equations are exact) and steady states are not affected
     (dp/dt = 0). With beta = 0.5 a 10 m, 10 mm laminar line peaks at 1.99
-    times a 50 kPa step at its closed end and runs about ten times faster
-    than with beta = 0. ``damping=0`` gives the plain ladder.
+    times a 50 kPa step at its closed end (2.59 with beta = 0) and the run
+    needs 14-27 times fewer right-hand-side evaluations (528 against 14054
+    over 5 L/c). ``damping=0`` gives the plain ladder.
+
+    Jacobian: the line declares its banded pattern (``internal_sparsity``,
+    ``port_states``, ``feedthrough``), so the solver's band stays a few states
+    wide however many segments the line has.
 
     **Low-pass model.** No volume. The virtual pressure p_f follows the
     pressure p_a of the node at ``a``:
