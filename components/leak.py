@@ -13,14 +13,14 @@ __all__ = ["Leak", "LeakParams"]
 class LeakParams(Parameters):
     area: float = param(
         unit="m^2", gt=0.0, le=1e-2,
-        doc="Geometric area a of the leak (hole, cracked fitting, chafed hose); "
-            "FMVSS 121 leak checks are of the order of a 1 mm^2 hole (assumed scale), no default")
+        doc="Geometric area a of the leak (hole, cracked fitting, chafed hose); for scale: ~1 mm^2 a leaking "
+            "fitting, ~70 mm^2 a severed 3/8 in hose (its bore); no default")
     cd: float = param(
         0.8, unit="-", gt=0.0, le=1.0,
         doc="Discharge coefficient Cd; 0.8 as the seed's orifices (assumed: between 0.61 sharp-edged "
             "and ~0.9 rounded, physics.md sec. 2)")
-    p_atm: float = param(101325.0, unit="Pa", gt=0.0, doc="Absolute pressure of the atmosphere the leak vents to (ISA sea level)")
-    T_atm: float = param(293.15, unit="K", gt=0.0, doc="Temperature of air drawn in from the atmosphere when the node is below p_atm")
+    p_atm: float = param(101325.0, unit="Pa", gt=0.0, le=2e5, doc="Absolute pressure of the atmosphere the leak vents to (ISA sea level)")
+    T_atm: float = param(293.15, unit="K", gt=0.0, le=400.0, doc="Temperature of air drawn in from the atmosphere when the node is below p_atm")
     b_lam: float = param(B_LAM_DEFAULT, unit="-", gt=R_CRIT, lt=1.0,
                          doc="Pressure ratio above which the flow is laminar (linear in dp), physics.md sec. 1")
 

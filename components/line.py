@@ -90,9 +90,9 @@ class LineParams(Parameters):
     thermal: Thermal = param("isentropic", unit="-",
                              doc="Compliance of the segments (lumped): 'isentropic' (wave speed sqrt(gamma R T), "
                                  "the acoustically correct one) or 'isothermal' (sqrt(R T), slow processes)")
-    pressure: float = param(101325.0, unit="Pa", gt=0.0,
+    pressure: float = param(101325.0, unit="Pa", gt=0.0, le=1e7,
                             doc="Initial absolute pressure along the line (reference P_0 of the isentropic model)")
-    temperature: float = param(293.15, unit="K", gt=0.0,
+    temperature: float = param(293.15, unit="K", gt=0.0, le=1000.0,
                                doc="Initial gas temperature (reference T_0 of the isentropic model; sets c for N)")
     f_max: float = param(200.0, unit="Hz", gt=0.0, le=1e5,
                          doc="Highest frequency to be resolved by the lumped ladder; N is chosen so that a "
