@@ -8,7 +8,7 @@ from components.leak import Leak
 from components.reservoir import Reservoir
 from netsim.gas import GAMMA, R_AIR, flow_function, orifice_mass_flow
 
-V, P0, T0, AREA, CD = 20e-3, 951e3, 298.0, 5e-6, 0.8
+V, P0, T0, AREA, CD = 20e-3, 951e3, 298.0, 50e-6, 0.8
 F_CHOKED = float(flow_function(0.0))  # 0.4842
 
 
@@ -30,14 +30,15 @@ def test_choked_adiabatic_blowdown_law(thermal):
 
         dy/dt = -alpha y^(1 + k/2),  y = P/P0   =>   P = P0 (1 + (k/2) alpha t)^(-2/k).
 
-    Valid while p_atm / P < r_c, i.e. P > 192 kPa; checked until P ~ 300 kPa
-    (t = 0.75 s here) within 0.2 %."""
+    Valid while p_atm / P < r_c, i.e. P > 192 kPa; checked from 951 kPa down
+    to 336 kPa (t = 2 s, a 50 mm^2 leak on a 20 L tank) within 1e-5
+    (measured 5e-8)."""
     k = (GAMMA - 1.0) / GAMMA
     alpha = GAMMA * CD * AREA * F_CHOKED * np.sqrt(2.0 * R_AIR * T0) / V
-    res = leaking_tank(thermal).simulate(t_end=0.75, output_step=0.01, rtol=1e-8, atol=1e-9)
+    res = leaking_tank(thermal).simulate(t_end=2.0, output_step=0.02, rtol=1e-8, atol=1e-9)
     exact = P0 * (1.0 + 0.5 * k * alpha * res.time) ** (-2.0 / k)
-    assert exact[-1] > 1.5 * 192e3  # still choked at the end
-    assert np.max(np.abs(res["tank.p"] / exact - 1.0)) < 2e-3
+    assert 1.5 * 192e3 < exact[-1] < 0.4 * P0  # well down, still choked at the end
+    assert np.max(np.abs(res["tank.p"] / exact - 1.0)) < 1e-5
     # the leak's flow is the choked flow of the current tank state
     i = -1
     m_exact = CD * AREA * res["tank.p"][i] * np.sqrt(2.0 / (R_AIR * res["tank.T"][i])) * F_CHOKED
@@ -46,16 +47,19 @@ def test_choked_adiabatic_blowdown_law(thermal):
 
 def test_choked_isothermal_blowdown_is_exponential():
     """Isothermal tank: dP/dt = -(R T/V) Cd a P sqrt(2/(R T)) f_c = -P / tau with
-    tau = V / (Cd a f_c sqrt(2 R T)) = 59.4 s here, so P = P0 exp(-t/tau)."""
+    tau = V / (Cd a f_c sqrt(2 R T)) = 2.50 s here, so P = P0 exp(-t/tau);
+    checked down to 286 kPa (t = 3 s, still choked) within 1e-5 (measured 5e-8)."""
     tau = V / (CD * AREA * F_CHOKED * np.sqrt(2.0 * R_AIR * T0))
-    res = leaking_tank("isothermal").simulate(t_end=2.0, output_step=0.05, rtol=1e-8, atol=1e-9)
-    assert np.max(np.abs(res["tank.p"] / (P0 * np.exp(-res.time / tau)) - 1.0)) < 1e-4
+    assert tau == pytest.approx(2.497, rel=1e-3)
+    res = leaking_tank("isothermal").simulate(t_end=3.0, output_step=0.02, rtol=1e-8, atol=1e-9)
+    assert res.final("tank.p") < 0.31 * P0
+    assert np.max(np.abs(res["tank.p"] / (P0 * np.exp(-res.time / tau)) - 1.0)) < 1e-5
 
 
 def test_air_drawn_in_below_atmosphere():
     """A tank below atmospheric pressure fills from the atmosphere: mdot out of
     the node is negative and the pressure rises towards p_atm, never above."""
-    res = leaking_tank("isothermal", pressure=60e3, area=20e-6).simulate(t_end=5.0, output_step=0.05)
+    res = leaking_tank("isothermal", pressure=60e3, area=20e-6).simulate(t_end=5.0, output_step=0.05)  # tau ~ 6 s
     assert np.all(res["hole.mdot"] <= 0.0)
     assert res["hole.mdot"][0] < 0.0
     p = res["tank.p"]
