@@ -41,7 +41,7 @@ def _type_data(n_in2: float, stroke_in: float, stroke_100_in: float, contact_in:
     - stroke: maximum stroke (physics.md sec. 5: Type 20 2.25 in, Type 30 2.5 in;
       Type 24 2.5 in, assumed as Type 30);
     - dead volume: Type 30 full-stroke volume 89 in^3 = 1.46 L (physics.md sec. 10)
-      minus A_p L gives 0.231 L, i.e. 11.9 mm of equivalent stroke; other types
+      minus A_p L gives 0.230 L, i.e. 11.9 mm of equivalent stroke; other types
       scaled with area (assumed);
     - return spring: push-out at 4 psi gauge (F_0 = 4 psi * A_p) and +50 % force
       at full stroke (assumed; typical of service chambers);
@@ -66,7 +66,8 @@ class BrakeChamber(Component):
     ``V(x) = V_d + A_p x``;
     ``M dv/dt = A_p (P - P_atm) - K_s x - F_0 - K_load max(x - x_c, 0) - mu_u v - F_stop - F_c``,
     with penalty hard stops at 0 and L (stiffness ``stop_stiffness``, critically
-    damped, acting only while penetrating) and Karnopp stick-slip friction:
+    damped, acting only while penetrating and only pushing out of the stop) and
+    Karnopp stick-slip friction:
     inside ``|v| < stick_velocity`` the friction cancels the applied force (and
     brings v to rest with time constant ``stick_time``) up to ``coulomb``.
     Gas pressure as in :class:`~components.Reservoir` with ``dV/dt = A_p v``.
@@ -171,10 +172,14 @@ class BrakeChamber(Component):
         d = {"p": volume_pressure_rate(g.opt.thermal, p, T["port"], V, q.area * vel, m["port"], H["port"])}
         if g.opt.thermal == "adiabatic":
             d["m"] = m["port"]
+        # gas, springs and brake load (stops excluded), then the stops: a penalty
+        # spring with critical damping that can only push the piston out of the
+        # stop, never pull it back in (no "sticky" stop on release)
         F = _static_force(q.area * (p - q.p_atm), pos, q.spring_preload, q.spring_rate,
-                          q.load_stiffness, q.contact_stroke, q.stroke, q.stop_stiffness)
-        penetrating = (pos < 0.0) | (pos > q.stroke)
-        F = F - q.viscous * vel - np.where(penetrating, q.stop_damping * vel, 0.0)
+                          q.load_stiffness, q.contact_stroke, q.stroke, 0.0)
+        low = np.maximum(-q.stop_stiffness * pos - q.stop_damping * vel, 0.0) * (pos < 0.0)
+        high = np.minimum(-q.stop_stiffness * (pos - q.stroke) - q.stop_damping * vel, 0.0) * (pos > q.stroke)
+        F = F + low + high - q.viscous * vel
         # Karnopp stick-slip: inside the band friction holds the piston if it can
         need = F + q.mass * vel / q.stick_time
         f_stick = np.clip(need, -q.coulomb, q.coulomb)

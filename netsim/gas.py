@@ -41,6 +41,8 @@ __all__ = [
     "isentropic_temperature",
     "speed_of_sound",
     "density",
+    "THERMAL_MODES",
+    "volume_pressure_rate",
 ]
 
 R_AIR = 287.05

@@ -97,6 +97,10 @@ class OperatingPoint:
                 f"{'converged' if self.converged else 'NOT converged'}>")
 
 
+def _unit(spec):
+    return "" if spec.unit in ("-", "") else " " + spec.unit
+
+
 def _input_vector(asm, inputs, t):
     u = asm.u0.copy()
     for name, value in (inputs or {}).items():
@@ -110,7 +114,7 @@ def _input_vector(asm, inputs, t):
             raise InputError(f"input {name!r} is not finite ({v})")
         spec = asm.input_specs[asm.input_index[name]]
         if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
-            raise InputError(f"input {name!r}: value {v:g} {spec.unit} is outside {list(spec.bounds)}")
+            raise InputError(f"input {name!r}: value {v:g}{_unit(spec)} is outside {list(spec.bounds)}")
         if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
             raise InputError(f"input {name!r}: value {v:g} is not one of {list(spec.values)}")
         u[asm.input_index[name]] = v

@@ -11,7 +11,7 @@ from .errors import NetworkError
 
 __all__ = ["Result"]
 
-# display conversions for plots: SI unit -> (label, factor, offset)
+# display conversions for plots: SI unit -> (label, factor)
 _DISPLAY = {
     "Pa": ("kPa", 1e-3),
     "m^3": ("L", 1e3),

@@ -34,6 +34,10 @@ def _positive(value, what, allow_zero=False):
     return v
 
 
+def _unit(spec):
+    return "" if spec.unit in ("-", "") else " " + spec.unit
+
+
 def _check_levels(asm, name, sig):
     spec = asm.input_specs[asm.input_index[name]]
     levels = sig.levels()
@@ -43,7 +47,7 @@ def _check_levels(asm, name, sig):
         if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
             raise InputError(f"input {name!r}: value {v:g} is not one of {list(spec.values)}")
         if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
-            raise InputError(f"input {name!r}: value {v:g} {spec.unit} is outside {list(spec.bounds)}")
+            raise InputError(f"input {name!r}: value {v:g}{_unit(spec)} is outside {list(spec.bounds)}")
 
 
 def _checked_rhs(asm, t, y, u, where):
@@ -62,7 +66,7 @@ def _check_values(asm, u, idx, t):
         if spec.values is not None and not any(abs(v - a) < 1e-12 for a in spec.values):
             raise InputError(f"input {asm.input_names[i]!r}: value {v:g} at t = {t:.6g} s is not one of {list(spec.values)}")
         if spec.bounds is not None and not (spec.bounds[0] <= v <= spec.bounds[1]):
-            raise InputError(f"input {asm.input_names[i]!r}: value {v:g} {spec.unit} at t = {t:.6g} s "
+            raise InputError(f"input {asm.input_names[i]!r}: value {v:g}{_unit(spec)} at t = {t:.6g} s "
                              f"is outside {list(spec.bounds)}")
 
 
