@@ -126,6 +126,51 @@ def _band_order(asm):
     return perm, bw
 
 
+class _ColoredJacobian:
+    """Finite-difference Jacobian from the sparsity pattern: the columns are
+    grouped so that no two in a group share a row (greedy coloring), and all
+    groups are perturbed in ONE batched evaluation of the kernels (they take
+    a leading axis), so a Jacobian costs about one right-hand-side call."""
+
+    def __init__(self, asm):
+        S = asm.jac_sparsity.tocsc()
+        n = S.shape[0]
+        self.asm = asm
+        color = np.full(n, -1, dtype=np.intp)
+        used_rows: list[np.ndarray] = []
+        for j in range(n):
+            rows = S.indices[S.indptr[j]:S.indptr[j + 1]]
+            for c, mask in enumerate(used_rows):
+                if not mask[rows].any():
+                    color[j] = c
+                    mask[rows] = True
+                    break
+            else:
+                mask = np.zeros(n, dtype=bool)
+                mask[rows] = True
+                used_rows.append(mask)
+                color[j] = len(used_rows) - 1
+        self.n_colors = len(used_rows)
+        self.color = color
+        coo = S.tocoo()
+        self.rows, self.cols = coo.row.astype(np.intp), coo.col.astype(np.intp)
+        self.n = n
+
+    def __call__(self, x, f0, u):
+        asm, n, k = self.asm, self.n, self.n_colors
+        h = 1.4901161193847656e-08 * np.maximum(np.abs(x), asm.state_scale)
+        X = np.repeat(x[None, :], k, axis=0)
+        X[self.color, np.arange(n)] += h
+        h = X[self.color, np.arange(n)] - x  # exactly representable steps
+        U = np.repeat(u[None, :], k, axis=0)
+        with np.errstate(all="ignore"):
+            F = asm.evaluate(X, U)
+        asm.nfev += 1
+        J = np.zeros((n, n))
+        J[self.rows, self.cols] = (F[self.color[self.cols], self.rows] - f0[self.rows]) / h[self.cols]
+        return J
+
+
 def _make_integrator(asm, method, rtol, atol_vec, max_step):
     """A function ``(fun, a, b, x0, t_eval) -> _Segment`` for ``method``.
 
@@ -147,7 +192,7 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
         opts = dict(rtol=rtol, atol=atol_vec[perm], max_num_steps=200000, max_step=0.0 if not np.isfinite(max_step) else max_step)
         if n <= 16:
             opts["linsolver"] = "dense"
-        elif bw <= max(4, n // 8):
+        elif bw <= max(4, n // 3):
             opts.update(linsolver="band", lband=bw, uband=bw)
         else:
             S = asm.jac_sparsity.tocsr()[perm][:, perm]
@@ -157,6 +202,14 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
         def rhsfn(t, y, yp):
             yp[:] = box["fun"](t, y[inv])[perm]
 
+        if n > 16 and opts["linsolver"] == "band":
+            colored = _ColoredJacobian(asm)
+
+            def jacfn(t, y, yp, JJ):
+                J = colored(y[inv], yp[inv], box["fun"].inputs(t))
+                JJ[:, :] = J[np.ix_(perm, perm)]
+
+            opts["jacfn"] = jacfn
         solver = sksundae.cvode.CVODE(rhsfn, **opts)
 
         def integrate(fun, a, b, x0, t_eval):
@@ -238,7 +291,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
         for i, s in const_idx:
             u[i] = s(a)
         if var_idx:
-            def fun(t, y, u=u):
+            def inputs_at(t, u=u):
                 for i, s in var_idx:
                     v = s(t)
                     if not math.isfinite(v):
@@ -246,10 +299,17 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
                     u[i] = v
                 if checked:
                     _check_values(asm, u, checked, t)
-                return _checked_rhs(asm, t, y, u, where)
+                return u
+
+            def fun(t, y, inputs_at=inputs_at):
+                return _checked_rhs(asm, t, y, inputs_at(t), where)
         else:
+            def inputs_at(t, u=u):
+                return u
+
             def fun(t, y, u=u):
                 return _checked_rhs(asm, t, y, u, where)
+        fun.inputs = inputs_at
         last = b == t1
         mask = (grid >= a) & ((grid <= b) if last else (grid < b))
         t_eval = grid[mask]

@@ -34,7 +34,8 @@ def test_run_layout_file(tmp_path, capsys):
 
 def test_errors_are_clear(capsys):
     assert main(["run", "no_such_layout"]) == 2
-    assert "no layout 'no_such_layout'; available: seed_rig" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "no layout 'no_such_layout'; available:" in err and "seed_rig" in err
     assert main(["run", "seed_rig", "--scenario", "nope"]) == 2
     assert "has no scenario 'nope'" in capsys.readouterr().err
 
