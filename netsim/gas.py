@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from . import _fast
+
 __all__ = [
     "R_AIR",
     "GAMMA",
@@ -37,6 +39,8 @@ __all__ = [
     "normalized_flow",
     "jobson_contraction",
     "orifice_mass_flow",
+    "orifice_mass_flow_reference",
+    "isentropic_temperature_reference",
     "iso6358_mass_flow",
     "isentropic_temperature",
     "speed_of_sound",
@@ -208,6 +212,21 @@ def jobson_contraction(r, ci=0.611):
 
 
 def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
+    """Bidirectional isentropic orifice mass flow from side 1 to side 2 (compiled).
+
+    See :func:`orifice_mass_flow_reference` for the equations; this is the
+    same law as a numba ufunc (equal to rounding).
+
+    Examples
+    --------
+    >>> round(float(orifice_mass_flow(951e3, 298.0, 101325.0, 293.15, 16e-6)), 5)
+    0.03562
+    """
+    m = _fast.orifice_mass_flow(p1, T1, p2, T2, cda, 2.0 if b_lam is None else b_lam)
+    return m if np.ndim(m) else float(m)
+
+
+def orifice_mass_flow_reference(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
     """Bidirectional isentropic orifice mass flow from side 1 to side 2.
 
     .. math:: \\dot m = C_d a P_u \\sqrt{2/(R T_u)} f(P_d/P_u)
@@ -294,6 +313,20 @@ def iso6358_mass_flow(p_u, T_u, p_d, C, b, rho0=1.185, T0=293.15):
 
 
 def isentropic_temperature(p, p0, T0):
+    """Temperature of gas compressed or expanded isentropically (seed eq. 13), compiled.
+
+    See :func:`isentropic_temperature_reference`.
+
+    Examples
+    --------
+    >>> round(float(isentropic_temperature(951e3, 101325.0, 298.0)), 1)
+    565.0
+    """
+    T = _fast.isentropic_temperature(p, p0, T0)
+    return T if np.ndim(T) else float(T)
+
+
+def isentropic_temperature_reference(p, p0, T0):
     """Temperature of gas compressed or expanded isentropically (seed eq. 13).
 
     .. math:: T = T_0 (P/P_0)^{(\\gamma-1)/\\gamma}

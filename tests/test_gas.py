@@ -327,3 +327,26 @@ def test_volume_pressure_rate_modes():
     out = volume_pressure_rate("isothermal", np.full(3, p), np.full(3, T), np.full(3, V), np.zeros(3), np.array([0, m, -m]), np.zeros(3))
     np.testing.assert_allclose(out, [0.0, iso, -iso], rtol=1e-14)
     assert set(gas.THERMAL_MODES) == {"isothermal", "isentropic", "adiabatic"}
+
+
+def test_compiled_kernels_equal_reference():
+    """The numba ufuncs used in the right-hand side equal the numpy reference
+    implementations to rounding, over random states including equal pressures,
+    zero pressure and reverse flow."""
+    from netsim import gas
+
+    rng = np.random.default_rng(1)
+    n = 20000
+    p1 = rng.uniform(0, 2e6, n)
+    p2 = rng.uniform(0, 2e6, n)
+    p2[:500] = p1[:500]
+    p2[500:1000] = p1[500:1000] * (1 - rng.uniform(0, 2e-3, 500))
+    p1[1000:1100] = 0.0
+    T1, T2 = rng.uniform(200, 600, n), rng.uniform(200, 600, n)
+    a = rng.uniform(0, 1e-4, n)
+    fast = gas.orifice_mass_flow(p1, T1, p2, T2, a)
+    ref = gas.orifice_mass_flow_reference(p1, T1, p2, T2, a)
+    assert np.all(np.isfinite(fast))
+    assert np.allclose(fast, ref, rtol=1e-12, atol=1e-18)
+    Tf = gas.isentropic_temperature(p1, 101325.0, 298.0)
+    assert np.allclose(Tf, gas.isentropic_temperature_reference(p1, 101325.0, 298.0), rtol=1e-12)

@@ -1,0 +1,69 @@
+"""Compiled (numba) element-wise kernels of the hot gas functions.
+
+Each is a numba ufunc equal, to rounding, to the numpy reference
+implementation in :mod:`netsim.gas` (tests check it); they broadcast like any
+numpy ufunc and cost a few microseconds per call instead of tens. Compiled
+once and cached on disk (``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+_G = 1.4
+_R = 287.05
+_RC = (2.0 / (_G + 1.0)) ** (_G / (_G - 1.0))
+_FC = math.sqrt(_G / 2.0 * (2.0 / (_G + 1.0)) ** ((_G + 1.0) / (_G - 1.0)))
+_E1 = 2.0 / _G
+_E2 = (_G + 1.0) / _G
+_K = _G / (_G - 1.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _fsub(r):
+    if r <= 0.0:
+        return 0.0
+    if r >= 1.0:
+        return 0.0
+    v = _K * (r ** _E1 - r ** _E2)
+    return math.sqrt(v) if v > 0.0 else 0.0
+
+
+@numba.vectorize(["float64(float64, float64)"], cache=True)
+def flow_function(r, b_lam):
+    """f(r) with the laminar branch above b_lam (b_lam >= 1 disables it)."""
+    if r < _RC:
+        return _FC
+    if r > b_lam:
+        rr = r if r < 1.0 else 1.0
+        return _fsub(b_lam) * (1.0 - rr) / (1.0 - b_lam)
+    return _fsub(r)
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
+    """Bidirectional orifice mass flow from side 1 to side 2 [kg/s]."""
+    if p1 >= p2:
+        pu, pd, Tu, sgn = p1, p2, T1, 1.0
+    else:
+        pu, pd, Tu, sgn = p2, p1, T2, -1.0
+    if pu <= 0.0:
+        return 0.0
+    if pd < 0.0:
+        pd = 0.0
+    r = pd / pu
+    if r < _RC:
+        f = _FC
+    elif r > b_lam:
+        f = _fsub(b_lam) * (1.0 - r) / (1.0 - b_lam)
+    else:
+        f = _fsub(r)
+    return sgn * cda * pu * math.sqrt(2.0 / (_R * Tu)) * f
+
+
+@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
+def isentropic_temperature(p, p0, T0):
+    """T0 (max(p, 0)/p0)^((gamma-1)/gamma) [K]."""
+    return T0 * (p / p0 if p > 0.0 else 0.0) ** ((_G - 1.0) / _G)
