@@ -1,0 +1,68 @@
+"""The bobtail tractor coupled to the tandem-axle trailer.
+
+The tractor is :mod:`layouts.bobtail`; its trailer control (foot valve primary
+delivery -> tractor protection valve -> control gladhand, a small fitting
+volume here instead of the FMVSS test reservoir) feeds the trailer's control
+hose, and the trailer supply valve feeds the supply gladhand from the
+tractor's wet tank. The trailer is :func:`layouts.trailer.add_trailer` with
+its components prefixed ``trailer_``.
+"""
+
+from __future__ import annotations
+
+import netsim
+from components import Orifice, Reservoir
+from layouts import bobtail, trailer
+from netsim.signals import Schedule, Step
+
+DEFAULTS = dict(
+    trailer_supply_area=50e-6,  # trailer supply (dash) valve and tractor protection supply passage (assumed)
+    gladhand_volume=0.05e-3,    # gladhand and fittings [m^3] (assumed)
+)
+
+
+def build(**overrides) -> netsim.Network:
+    """Tractor and trailer; overrides go to the tractor (bobtail keys), the
+    trailer (``trailer_<key>`` for a trailer key) or :data:`DEFAULTS`."""
+    tractor_kw, trailer_kw, own = {}, {}, dict(DEFAULTS)
+    for k, v in overrides.items():
+        if k in DEFAULTS:
+            own[k] = v
+        elif k.startswith("trailer_") and k[len("trailer_"):] in trailer.TRAILER_DEFAULTS:
+            trailer_kw[k[len("trailer_"):]] = v
+        elif k in bobtail.DEFAULTS and k != "trailer_control":
+            tractor_kw[k] = v
+        else:
+            raise netsim.ParameterError(f"tractor_trailer.build: unknown override {k!r}")
+    net = bobtail.build(trailer_control=False, **tractor_kw)
+    net.name = "tractor_trailer"
+    net.meta["vehicle"] = "tractor"
+    T = tractor_kw.get("temperature", bobtail.DEFAULTS["temperature"])
+    net.add(Orifice("tractor_protection", area=bobtail.DEFAULTS["tractor_protection_area"]))
+    net.connect("foot_valve.primary_delivery", "tractor_protection.a")
+    net.add(Reservoir("control_gladhand", volume=own["gladhand_volume"], pressure=101325.0, temperature=T))
+    net.connect("tractor_protection.b", "control_gladhand.port")
+    p_tank = tractor_kw.get("tank_pressure", bobtail.DEFAULTS["tank_pressure"])
+    net.add(Orifice("trailer_supply_valve", area=own["trailer_supply_area"]))
+    net.connect("wet_tank.port", "trailer_supply_valve.a")
+    net.add(Reservoir("supply_gladhand", volume=own["gladhand_volume"], pressure=p_tank, temperature=T))
+    net.connect("trailer_supply_valve.b", "supply_gladhand.port")
+    trailer.add_trailer(net, "control_gladhand.port", "supply_gladhand.port", prefix="trailer_",
+                        **{"temperature": T, **trailer_kw})
+    return net
+
+
+SCENARIOS = {
+    "full-application": dict(
+        description="full pedal at t = 0.05 s",
+        build={}, t_end=1.0, inputs={"foot_valve.pedal": Step(0.05, 0.0, 1.0)}),
+    "release": dict(
+        description="full application, released at t = 1.0 s",
+        build={}, t_end=2.5, inputs={"foot_valve.pedal": Schedule([(0.0, 0.0), (0.05, 1.0), (1.0, 0.0)])}),
+    "graduated": dict(
+        description="pedal ramped to 40 % travel in 0.3 s and held",
+        build={}, t_end=1.5, inputs={"foot_valve.pedal": netsim.signals.Ramp(0.05, 0.35, 0.0, 0.4)}),
+    "primary-loss": dict(
+        description="tractor primary tank emptied through a 200 mm^2 leak; full pedal at 3 s",
+        build={"primary_leak_area": 200e-6}, t_end=4.0, inputs={"foot_valve.pedal": Step(3.0, 0.0, 1.0)}),
+}
