@@ -65,6 +65,23 @@ def summarize(res, threshold_psig: float = 60.0) -> str:
     return "\n".join(lines)
 
 
+def _overrides(items) -> dict:
+    """``--set key=value`` build overrides; numbers are parsed, booleans too."""
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise NetsimError(f"--set takes key=value, not {item!r}")
+        k, v = item.split("=", 1)
+        if v.lower() in ("true", "false"):
+            out[k] = v.lower() == "true"
+            continue
+        try:
+            out[k] = float(v)
+        except ValueError:
+            out[k] = v
+    return out
+
+
 def _cmd_run(args) -> int:
     mod = load_layout(args.layout)
     scenarios = getattr(mod, "SCENARIOS", {})
@@ -75,7 +92,7 @@ def _cmd_run(args) -> int:
         sc = scenarios[args.scenario]
     else:
         sc = {"build": {}, "t_end": 1.0, "inputs": {}}
-    net = mod.build(**sc.get("build", {}))
+    net = mod.build(**{**sc.get("build", {}), **_overrides(args.set)})
     t_end = args.t_end if args.t_end is not None else sc.get("t_end", 1.0)
     res = net.simulate(t_end=t_end, output_step=args.output_step, inputs=sc.get("inputs") or None,
                        rtol=args.rtol)
@@ -103,6 +120,81 @@ def _cmd_list(args) -> int:
     return 0
 
 
+def _cmd_check(args) -> int:
+    from . import standards
+
+    mod = load_layout(args.layout)
+    net = mod.build(**_overrides(args.set))
+    fn = {"fmvss121": standards.fmvss121, "ecer13": standards.ecer13}[args.standard]
+    report = fn(net, vehicle=args.vehicle)
+    print(report)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        report.plot(args.plot)
+        print(f"wrote {args.plot}")
+    if args.csv:
+        report.to_dataframe().to_csv(args.csv, index=False)
+        print(f"wrote {args.csv}")
+    return 0 if report.passed else 1
+
+
+def _resolve_input(net, key: str) -> str:
+    names = net.input_names
+    if key in names:
+        return key
+    hits = [n for n in names if n.split(".", 1)[1] == key]
+    if len(hits) == 1:
+        return hits[0]
+    raise NetsimError(f"--at {key!r}: not an input of {net.name!r}" + (f" (ambiguous: {hits})" if hits else
+                      f"; inputs: {', '.join(names)}"))
+
+
+def _cmd_bode(args) -> int:
+    import warnings
+
+    import control
+
+    from . import analysis
+
+    mod = load_layout(args.layout)
+    net = mod.build(**_overrides(args.set))
+    inputs = {}
+    for item in args.at or []:
+        if "=" not in item:
+            raise NetsimError(f"--at takes input=value, not {item!r}")
+        k, v = item.split("=", 1)
+        inputs[_resolve_input(net, k)] = float(v)
+    u = _resolve_input(net, args.input)
+    op = net.operating_point(inputs=inputs)
+    if not op.converged:
+        print(f"warning: operating point not converged: {op.message}")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        lin = net.linearize([u], [args.output], at=op)
+    for w in caught:
+        print(f"warning: {w.message}")
+    dc = float(np.real(np.squeeze(control.dcgain(lin))))
+    print(f"{net.name}: {u} -> {args.output} at {', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'defaults'}")
+    print(f"operating point residual {op.residual:.3g} 1/s; {args.output} = {op[args.output]:.6g}")
+    print(f"DC gain {dc:.6g}")
+    try:
+        print(f"bandwidth (-3 dB) {analysis.bandwidth(lin) / (2 * np.pi):.4g} Hz")
+    except Exception as exc:  # an integrator or zero DC gain has no bandwidth
+        print(f"bandwidth: n/a ({exc})")
+    poles = analysis.dominant_poles(lin, args.poles)
+    print("dominant poles [1/s]: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 0 else f"{p.real:.4g}"
+                                               for p in poles))
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        analysis.bode(lin, path=args.plot, title=f"{u} -> {args.output}")
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="netsim", description="Simulate pneumatic brake networks.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -114,9 +206,28 @@ def main(argv=None) -> int:
     run.add_argument("--t-end", type=float, help="end time [s] (default: the scenario's)")
     run.add_argument("--output-step", type=float, default=1e-3, help="output step [s] (default 1e-3)")
     run.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance (default 1e-6)")
+    run.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="build overrides of the layout")
     run.set_defaults(func=_cmd_run)
-    ls = sub.add_parser("list", help="list layouts and their scenarios")
+    ls = sub.add_parser("layouts", aliases=["list"], help="list layouts and their scenarios")
     ls.set_defaults(func=_cmd_list)
+    ck = sub.add_parser("check", help="run a timing check on a layout (exit code 1 on a failure)")
+    ck.add_argument("standard", choices=["fmvss121", "ecer13"])
+    ck.add_argument("layout", help="layout module or .py file")
+    ck.add_argument("--vehicle", choices=["truck", "bus", "tractor", "trailer"], help="override the vehicle class")
+    ck.add_argument("--plot", metavar="PNG", help="write the report's plot")
+    ck.add_argument("--csv", metavar="CSV", help="write the report table")
+    ck.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="build overrides of the layout")
+    ck.set_defaults(func=_cmd_check)
+    bd = sub.add_parser("bode", help="linearize a layout and print DC gain, bandwidth and dominant poles")
+    bd.add_argument("layout", help="layout module or .py file")
+    bd.add_argument("--input", required=True, help="continuous input, component.input")
+    bd.add_argument("--output", required=True, help="output signal, component.variable")
+    bd.add_argument("--at", nargs="*", metavar="INPUT=VALUE",
+                    help="constant inputs of the operating point (input names may omit the component if unique)")
+    bd.add_argument("--poles", type=int, default=4, help="dominant poles to print (default 4)")
+    bd.add_argument("--plot", metavar="PNG", help="write the Bode plot")
+    bd.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="build overrides of the layout")
+    bd.set_defaults(func=_cmd_bode)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

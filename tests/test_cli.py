@@ -44,3 +44,21 @@ def test_help_lists_commands():
     out = subprocess.run([sys.executable, "-m", "netsim.cli", "--help"], capture_output=True, text=True).stdout
     assert "run" in out and "list" in out
     assert main(["list"]) == 0
+
+
+def test_check_command_exit_codes(capsys):
+    """`netsim check fmvss121 LAYOUT` prints the report; exit 1 on a failure."""
+    assert main(["check", "fmvss121", "seed_rig", "--set", "supply_pressure=790801"]) == 0
+    out = capsys.readouterr().out
+    assert "FMVSS 121 on 'seed_rig' (truck): PASS" in out and "release" in out
+    assert main(["check", "fmvss121", "seed_rig", "--set", "supply_area=2e-6"]) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+def test_bode_command(tmp_path, capsys):
+    png = tmp_path / "bode.png"
+    assert main(["bode", "seed_rig", "--set", "modulator=averaged", "--input", "mod.duty",
+                 "--output", "chamber.p", "--at", "duty=0.6", "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    assert "DC gain" in out and "dominant poles" in out and png.stat().st_size > 5000
+    assert main(["bode", "seed_rig", "--input", "mod.duty", "--output", "chamber.p"]) == 2
