@@ -31,6 +31,8 @@ __all__ = [
     "cavity_temperature",
     "cavity_rates",
     "first_order_lag",
+    "seat_mode",
+    "MODE_LIFT",
     "seat_flow",
 ]
 
@@ -168,6 +170,17 @@ def poppet_contact(delta, seat_stiffness, preload, rate):
     d = np.maximum(delta, 0.0)
     lift = np.maximum((seat_stiffness * d - preload) / (seat_stiffness + rate), 0.0)
     return seat_stiffness * (d - lift), lift
+
+
+MODE_LIFT = 1e-6
+"""Seat lift [m] above which :func:`seat_mode` counts a seat as open."""
+
+
+def seat_mode(lift_inlet, lift_exhaust):
+    """Valve mode from its seat lifts [m]: +1 inlet open (apply), -1 exhaust
+    open, 0 lapped (both shut). A seat counts as open above ``MODE_LIFT`` = 1 um,
+    since a regulating valve approaches its closing edge asymptotically."""
+    return np.where(lift_inlet > MODE_LIFT, 1.0, np.where(lift_exhaust > MODE_LIFT, -1.0, 0.0))
 
 
 def first_order_lag(state, target, tau):

@@ -8,7 +8,8 @@ from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, par
 from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
-from ._piston import Thermal, cavity_rates, cavity_state_specs, cavity_temperature, seat_area, seat_flow
+from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, seat_area, seat_flow,
+                      seat_mode)
 
 __all__ = ["FootValve", "FootValveParams"]
 
@@ -139,7 +140,7 @@ class FootValve(Component):
     (flow, common to both sections). Input ``pedal`` (travel fraction, [0, 1]).
     States ``p_primary``, ``p_secondary`` [Pa] (and ``m_*`` [kg] if adiabatic).
     Variables: ``mode_primary``, ``mode_secondary`` (+1 inlet open, 0 lapped,
-    -1 exhaust open), ``area_inlet_primary``, ``area_exhaust_primary``,
+    -1 exhaust open; open means a lift above 1 um), ``area_inlet_primary``, ``area_exhaust_primary``,
     ``area_inlet_secondary``, ``area_exhaust_secondary`` [m^2] (Cd included),
     ``mdot_primary``, ``mdot_secondary`` (supply -> delivery) [kg/s],
     ``mdot_exhaust`` (total to the exhaust) [kg/s], ``push_force`` F_m [N],
@@ -304,11 +305,8 @@ class FootValve(Component):
         s = cls._sections(g, x, u)
         f = cls._flows(g, x, P, T, s)
 
-        def mode(y, h):
-            return np.where(y > 0.0, 1.0, np.where(h > 0.0, -1.0, 0.0))
-
         return {
-            "mode_primary": mode(s["y1"], s["h1"]), "mode_secondary": mode(s["y2"], s["h2"]),
+            "mode_primary": seat_mode(s["y1"], s["h1"]), "mode_secondary": seat_mode(s["y2"], s["h2"]),
             "area_inlet_primary": s["a_in1"], "area_exhaust_primary": s["a_ex1"],
             "area_inlet_secondary": s["a_in2"], "area_exhaust_secondary": s["a_ex2"],
             "mdot_primary": f["m_in1"], "mdot_secondary": f["m_in2"], "mdot_exhaust": f["m_ex1"] + f["m_ex2"],

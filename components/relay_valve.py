@@ -9,7 +9,7 @@ from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
 from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, karnopp_friction,
-                      poppet_contact, seat_area, seat_flow, stop_force)
+                      poppet_contact, seat_area, seat_flow, seat_mode, stop_force)
 
 __all__ = ["RelayValve", "RelayValveParams"]
 
@@ -142,7 +142,9 @@ class RelayValve(Component):
     States: ``p_control``, ``p_delivery`` [Pa] (and ``m_control``,
     ``m_delivery`` [kg] if adiabatic), ``x`` [m], ``v`` [m/s].
 
-    Variables: ``mode`` (+1 apply: inlet open, 0 lapped, -1 exhaust open),
+    Variables: ``mode`` (+1 apply: inlet open, 0 lapped, -1 exhaust open; a
+    seat counts as open above 1 um lift, as a closing seat is approached
+    asymptotically),
     ``lift_inlet``, ``lift_exhaust`` [m], ``area_inlet``, ``area_exhaust`` [m^2]
     (effective, Cd included), ``mdot_supply`` (supply -> delivery),
     ``mdot_exhaust`` (delivery -> exhaust) [kg/s], ``force`` [N] net pressure
@@ -308,7 +310,7 @@ class RelayValve(Component):
     @classmethod
     def _mode(cls, seats):
         _, lift_in, lift_ex, _, _ = seats
-        return np.where(lift_in > 0.0, 1.0, np.where(lift_ex > 0.0, -1.0, 0.0))
+        return seat_mode(lift_in, lift_ex)
 
     @classmethod
     def outputs(cls, g, x, u, P, T, m, H):
