@@ -130,8 +130,69 @@ class FootValve(Component):
     Parameters
     ----------
     name : str
-    **params
-        See :class:`FootValveParams`.
+        Component name.
+    primary_area : float
+        Primary piston area A_1 (assumed: 50 mm piston) [m^2], default 0.001963.
+    graduating_rate : float
+        Graduating (rubber) spring rate k_g between plunger and primary piston (assumed,
+        linearized) [N/m], default 1.2e+05.
+    plunger_stroke : float
+        Plunger travel s_max at full pedal travel (pedal = 1; assumed) [m], default 0.02.
+    free_travel : float
+        Plunger travel before the graduating spring is loaded (treadle slack; assumed) [m],
+        default 0.0005.
+    primary_spring_preload : float
+        Primary piston return spring preload F_r1 (assumed) [N], default 20.
+    primary_spring_rate : float
+        Primary piston return spring rate k_r1 (assumed) [N/m], default 5000.
+    secondary_area : float
+        Relay (secondary) piston area under secondary delivery A_2 (assumed: 50 mm) [m^2],
+        default 0.001963.
+    relay_area : float
+        Relay piston area under primary delivery A_2t (assumed equal to A_2) [m^2], default
+        0.001963.
+    secondary_differential : float
+        Primary minus secondary delivery on apply with equal supplies (Bendix SD-03-830:
+        about 2 psi); fixes the relay piston return spring preload [Pa], default 1.379e+04.
+    secondary_spring_rate : float
+        Relay piston return spring rate k_r2 (assumed) [N/m], default 3000.
+    piston_gap : float
+        Primary inlet lift at which the primary piston meets the relay piston and pushes it
+        mechanically (assumed) [m], default 0.002.
+    valve_preload : float
+        Inlet/exhaust poppet spring preload F_v of each section (assumed); lap band F_v / A
+        [N], default 15.
+    valve_rate : float
+        Poppet spring rate k_v (assumed) [N/m], default 5000.
+    exhaust_lift : float
+        Exhaust seat opening at rest of each section (assumed) [m], default 0.002.
+    inlet_seat_diameter : float
+        Inlet seat diameter (assumed) [m], default 0.02.
+    inlet_port_area : float
+        Cap of each inlet flow area (assumed: ~11 mm internal passage) [m^2], default
+        0.0001.
+    exhaust_seat_diameter : float
+        Exhaust seat diameter (assumed) [m], default 0.014.
+    exhaust_port_area : float
+        Cap of each exhaust flow area (assumed) [m^2], default 0.0001.
+    cd : float
+        Discharge coefficient of all seats (assumed, as Orifice) [-], default 0.8.
+    b_lam : float
+        Laminar threshold pressure ratio [-], default 0.999.
+    primary_volume : float
+        Primary delivery cavity volume (assumed 20 cm^3) [m^3], default 2e-05.
+    secondary_volume : float
+        Secondary delivery cavity volume (assumed 20 cm^3) [m^3], default 2e-05.
+    p_atm : float
+        Pressure in the vented spring cavity above the primary piston [Pa], default
+        1.013e+05.
+    pressure : float
+        Initial absolute pressure of both delivery cavities [Pa], default 1.013e+05.
+    temperature : float
+        Initial gas temperature [K], default 293.1.
+    thermal : str
+        Thermal model of the delivery cavities (physics.md sec. 4) [-], default
+        'isentropic'.
 
     Notes
     -----

@@ -115,11 +115,15 @@ class RelayValve(Component):
     ``F_0`` follows from the crack pressure: ``A_p P_crack = F_0 + k x_e + F_v0 + mu_c``.
     Quasi-static consequences (friction-free poppet, small lifts):
 
-    - apply: delivery follows ``P_d = P_c - P_crack``;
+    - apply: delivery follows ``P_d = P_c - P_crack`` (piston sliding down; a
+      piston stuck by friction with the inlet open holds any
+      ``P_c - P_d`` down to ``P_crack - 2 mu_c/A_p``, where it recloses);
     - lapped (``mode`` 0, both seats closed) while
       ``P_crack - (F_v0 + 2 mu_c)/A_p <= P_c - P_d <= P_crack``;
-    - release: the exhaust opens at ``P_d = P_c - P_crack + (F_v0 + 2 mu_c)/A_p``;
-      the hysteresis band is ``(F_v0 + 2 mu_c) / A_p`` (9.4 kPa = 1.4 psi with the defaults).
+    - release: the exhaust opens at ``P_d = P_c - P_crack + (F_v0 + 2 mu_c)/A_p``
+      (recloses at ``P_c - P_d = P_crack - F_v0/A_p``); the hysteresis band
+      between a slow apply and a slow release is ``(F_v0 + 2 mu_c) / A_p``
+      (9.4 kPa = 1.4 psi with the defaults).
 
     Cavities: dome ``V_c = V_c0 + A_p x``, delivery ``V_d = V_d0 - A_p x``,
     each with the thermal model ``thermal``; the delivery cavity receives the
@@ -130,8 +134,76 @@ class RelayValve(Component):
     Parameters
     ----------
     name : str
-    **params
-        See :class:`RelayValveParams` (all have documented defaults).
+        Component name.
+    piston_area : float
+        Effective relay piston area A_p (assumed: 70 mm piston of a ~4.5 in R-12 body)
+        [m^2], default 0.003848.
+    piston_mass : float
+        Moving mass M of piston and O-rings (assumed: die-cast aluminium piston, 60 g) [kg],
+        default 0.06.
+    crack_pressure : float
+        Control gauge pressure at which delivery starts on a slow apply, with delivery at
+        atmosphere (Bendix R-12/R-12DC: 4 psi = 27.6 kPa); fixes the return spring preload
+        [Pa], default 2.758e+04.
+    spring_rate : float
+        Piston return spring rate k (assumed: light coil spring, 25 N over the exhaust gap)
+        [N/m], default 1e+04.
+    valve_preload : float
+        Inlet/exhaust poppet spring preload F_v0 holding the poppet on the inlet seat
+        (assumed); sets the lap (hold) band width F_v0 / A_p [N], default 20.
+    valve_rate : float
+        Poppet spring rate k_v (assumed) [N/m], default 5000.
+    seat_stiffness : float
+        Contact stiffness k_c of the rubber poppet face on its seats (assumed: ~1 mm rubber
+        insert) [N/m], default 1e+06.
+    exhaust_lift : float
+        Exhaust seat opening at rest = piston travel to close the exhaust (assumed) [m],
+        default 0.0025.
+    inlet_lift_max : float
+        Maximum inlet lift (piston travel from exhaust closure to its bottom stop; assumed)
+        [m], default 0.003.
+    inlet_seat_diameter : float
+        Inlet seat diameter d_i (assumed), curtain area pi d_i lift [m], default 0.022.
+    inlet_port_area : float
+        Cap of the inlet flow area (assumed: 15 mm bore of the 1/2 in NPT supply passage)
+        [m^2], default 0.00018.
+    exhaust_seat_diameter : float
+        Exhaust seat diameter d_e on the piston (assumed) [m], default 0.018.
+    exhaust_port_area : float
+        Cap of the exhaust flow area (assumed: 14 mm exhaust bore) [m^2], default 0.00015.
+    cd : float
+        Discharge coefficient of both seats (assumed, as Orifice) [-], default 0.8.
+    b_lam : float
+        Laminar threshold pressure ratio of the seat flows (physics.md sec. 1) [-], default
+        0.999.
+    viscous : float
+        Viscous friction mu_u of the piston (O-rings, air cushion); assumed: damps the
+        piston's ringing after a full control step within ~10 ms without slowing its
+        quasi-static tracking (at 0 the regulation rings; at 1500 the piston lags a filling
+        chamber and the delivery overshoots) [N s/m], default 500.
+    coulomb : float
+        Coulomb friction mu_c of the piston O-rings (assumed); with valve_preload it sets
+        the hysteresis band (F_v0 + 2 mu_c) / A_p [N], default 8.
+    stop_stiffness : float
+        Penalty stiffness of the piston's hard stops [N/m], default 1e+07.
+    stick_velocity : float
+        Karnopp stick band half-width [m/s], default 0.001.
+    stick_time : float
+        Time constant with which a sticking piston is brought to rest [s], default 0.001.
+    control_volume : float
+        Dome (control chamber) volume with the piston up (assumed 30 cm^3) [m^3], default
+        3e-05.
+    delivery_volume : float
+        Delivery cavity volume with the piston up (assumed 150 cm^3: body below the piston,
+        4 ports) [m^3], default 0.00015.
+    pressure : float
+        Initial absolute pressure of dome and delivery (piston at rest on its top stop)
+        [Pa], default 1.013e+05.
+    temperature : float
+        Initial gas temperature [K], default 293.1.
+    thermal : str
+        Thermal model of the cavities (physics.md sec. 4); the seed's isentropic by default
+        [-], default 'isentropic'.
 
     Notes
     -----
@@ -153,6 +225,12 @@ class RelayValve(Component):
     Neglected: the pressure imbalance on the poppet (taken as balanced) and the
     atmospheric pressure inside the closed exhaust seat (the source of a
     real valve's small extra differential).
+
+    With only the valve's own 150 cm^3 delivery cavity downstream, a slow
+    control ramp makes the piston stick-slip (a 2 mu_c / A_p = 4.2 kPa
+    sawtooth at some 35 Hz): the cavity fills faster than the stuck piston can
+    reclose. That is the friction physics, not numerical chatter; with a
+    chamber or line downstream the apply is smooth.
     """
 
     Params = RelayValveParams

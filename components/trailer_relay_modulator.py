@@ -98,8 +98,53 @@ class TrailerRelayModulator(RelayValve):
     Parameters
     ----------
     name : str
+        Component name.
+    piston_area : float
+        Effective relay piston area A_p (assumed: 80 mm piston, the larger trailer valve)
+        [m^2], default 0.005027.
+    crack_pressure : float
+        Control gauge pressure at which delivery starts on a slow apply (TABS-6 MRV: 4.5 +/-
+        0.5 psi) [Pa], default 3.103e+04.
+    exhaust_lift : float
+        Exhaust seat opening at rest = piston travel to close the exhaust (assumed) [m],
+        default 0.003.
+    inlet_seat_diameter : float
+        Inlet seat diameter d_i (assumed) [m], default 0.028.
+    inlet_port_area : float
+        Cap of the inlet flow area (assumed: ~20 mm bore of the 3/4 in NPT supply passage)
+        [m^2], default 0.0003.
+    exhaust_seat_diameter : float
+        Exhaust seat diameter d_e (assumed) [m], default 0.024.
+    exhaust_port_area : float
+        Cap of the exhaust flow area (assumed: 18 mm exhaust bore) [m^2], default 0.00025.
+    control_volume : float
+        Control inlet cavity between the control port and the hold valve (assumed 10 cm^3:
+        3/8 in port, filter) [m^3], default 1e-05.
+    delivery_volume : float
+        Delivery cavity volume with the piston up (assumed 200 cm^3: body, four 3/8 in
+        delivery ports) [m^3], default 0.0002.
+    dome_volume : float
+        Dome volume above the piston with the piston up (assumed 30 cm^3) [m^3], default
+        3e-05.
+    hold_area : float
+        Flow area of the hold (normally open) solenoid valve, control cavity -> dome
+        (assumed: 4 mm passage) [m^2], default 1.2e-05.
+    vent_area : float
+        Flow area of the exhaust (normally closed) solenoid valve, dome -> exhaust (assumed:
+        4 mm passage) [m^2], default 1.2e-05.
+    lag : float
+        First-order time constant of the two dome solenoid valves (assumed 5 ms:
+        direct-acting pilot valves on the small dome, no diaphragm stage; between the 3-4 ms of
+        fast valves and the ~30 ms of conventional diaphragm modulators, physics.md sec. 6)
+        [s], default 0.005.
+    exhaust_without_hold : str
+        Exhaust solenoid energized with the hold solenoid off (never commanded by the ECU):
+        'blow_through' = the valves act independently, control air blows through the dome to
+        atmosphere and the dome settles between; 'exhaust' = treat it as an exhaust command
+        [-], default 'blow_through'.
     **params
-        See :class:`TrailerRelayModulatorParams`.
+        The other :class:`~components.relay_valve.RelayValve` parameters (piston mass, springs,
+        friction, stops, thermal model ...), same defaults.
 
     Notes
     -----
