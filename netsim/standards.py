@@ -29,9 +29,9 @@ cylinder reaches 75 % of its asymptotic pressure within 0.6 s.
 The apply test starts from the network's own initial state (reservoirs at
 their initial pressure, 100 psi in the ready-made layouts; chambers released)
 with the control moved at t = 0 (a step, "as fast as possible"). The release
-test starts from the state at the end of a full application held for
-``settle`` seconds (at least the 95 psi of S5.3.4 when the reservoirs are at
-100 psi) and releases the control at once.
+test starts from the state at the end of the apply test (``t_max`` after the
+control movement, plus ``settle``: a full application, at least the 95 psi of
+S5.3.4 when the reservoirs are at 100 psi) and releases the control at once.
 """
 
 from __future__ import annotations
@@ -173,7 +173,7 @@ def _time_to(res, name, level, direction, t_ref):
     return t - t_ref if not math.isnan(t) else float("nan")
 
 
-def fmvss121(network, vehicle: str | None = None, t_max: float = 2.0, settle: float = 2.0,
+def fmvss121(network, vehicle: str | None = None, t_max: float = 1.5, settle: float = 0.0,
              rtol: float = 1e-6) -> TimingReport:
     """FMVSS 121 S5.3.3 (apply) and S5.3.4 (release) timing on a network.
 
@@ -184,9 +184,10 @@ def fmvss121(network, vehicle: str | None = None, t_max: float = 2.0, settle: fl
     vehicle : {"truck", "bus", "tractor", "trailer"}, optional
         Overrides the network's vehicle class.
     t_max : float
-        Simulated time after the control movement in each test [s].
+        Simulated time after the control movement in each test [s]; the
+        release test starts from the state at the end of the apply test.
     settle : float
-        Duration of the full application before the release test [s].
+        Extra time the full application is held before the release test [s].
     rtol : float
         Integrator tolerance.
 
@@ -202,9 +203,12 @@ def fmvss121(network, vehicle: str | None = None, t_max: float = 2.0, settle: fl
         locations += [(c.name, *_FMVSS_GLADHAND) for c in network.find(tag="gladhand_test_reservoir")]
     t_max = float(t_max)
     res_a = network.simulate(t_end=t_max, output_step=1e-3, inputs={inp: Step(0.0, off, on)}, rtol=rtol)
-    res_s = network.simulate(t_end=settle, output_step=1e-2, inputs={inp: on}, rtol=rtol)
+    start = res_a.states[-1]
+    if settle > 0:
+        start = network.simulate(t_end=settle, output_step=settle / 10, inputs={inp: on}, rtol=rtol,
+                                 initial=start).states[-1]
     res_r = network.simulate(t_end=t_max, output_step=1e-3, inputs={inp: Step(0.0, on, off)},
-                             initial=res_s.states[-1], rtol=rtol)
+                             initial=start, rtol=rtol)
     checks = []
     p60, p5 = P_ATM + 60.0 * PSI, P_ATM + 5.0 * PSI
     for loc, la, lr in locations:
