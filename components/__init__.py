@@ -1,9 +1,31 @@
-"""Component models for netsim, written against netsim's public component API."""
+"""Component models for netsim, written against netsim's public component API.
 
+Boundaries and volumes: :class:`Supply`, :class:`Atmosphere`, :class:`Reservoir`,
+:class:`BrakeChamber`. Flow elements: :class:`Orifice`, :class:`Leak`,
+:class:`CheckValve`, :class:`Line`. Valves: :class:`FootValve`,
+:class:`RelayValve`, :class:`QuickReleaseValve`, :class:`Modulator` (the
+seed's three-state command), :class:`SolenoidModulator` (two solenoids with
+diaphragm lag), :class:`AveragedModulator` (duty ratio, for linearization),
+:class:`TrailerRelayModulator`.
+"""
+
+from .averaged_modulator import AveragedModulator
 from .boundaries import Atmosphere, Supply
 from .chamber import BrakeChamber
+from .check_valve import CheckValve
+from .foot_valve import FootValve
+from .leak import Leak
+from .line import HOSE_BORE, Line
 from .modulator import Modulator
 from .orifice import Orifice
+from .quick_release import QuickReleaseValve
+from .relay_valve import RelayValve
 from .reservoir import Reservoir
+from .solenoid_modulator import SolenoidModulator
+from .trailer_relay_modulator import TrailerRelayModulator
 
-__all__ = ["Atmosphere", "Supply", "Reservoir", "Orifice", "BrakeChamber", "Modulator"]
+__all__ = [
+    "Atmosphere", "Supply", "Reservoir", "Orifice", "BrakeChamber", "Modulator",
+    "Leak", "CheckValve", "Line", "HOSE_BORE", "FootValve", "RelayValve", "QuickReleaseValve",
+    "SolenoidModulator", "AveragedModulator", "TrailerRelayModulator",
+]
