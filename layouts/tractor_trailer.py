@@ -62,6 +62,10 @@ SCENARIOS = {
     "graduated": dict(
         description="pedal ramped to 40 % travel in 0.3 s and held",
         build={}, t_end=1.5, inputs={"foot_valve.pedal": netsim.signals.Ramp(0.05, 0.35, 0.0, 0.4)}),
+    "abs-cycling": dict(
+        description="full application; the tractor's rear left wheel end cycles build/hold/exhaust every 20 ms from 0.5 s",
+        build={}, t_end=1.5,
+        inputs={"foot_valve.pedal": Step(0.05, 0.0, 1.0), **bobtail._abs_cycle("rl", 0.5, 1.4)}),
     "primary-loss": dict(
         description="tractor primary tank emptied through a 200 mm^2 leak; full pedal at 3 s",
         build={"primary_leak_area": 200e-6}, t_end=4.0, inputs={"foot_valve.pedal": Step(3.0, 0.0, 1.0)}),

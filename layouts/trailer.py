@@ -61,6 +61,7 @@ DEFAULTS = dict(
     TRAILER_DEFAULTS,
     rig_pressure=psig(100.0),        # FMVSS 121 trailer test: 100 psi
     brake_valve_area=40e-6,          # test-rig brake valve (assumed, ~7 mm bore)
+    control_leak_area=0.0,           # > 0: a Leak at the control gladhand (a damaged gladhand seal) [m^2]
 )
 
 
@@ -123,6 +124,13 @@ def build(**overrides) -> netsim.Network:
     net.connect("rig_supply.port", "brake_valve.supply")
     net.connect("brake_valve.exhaust", "atm.port")
     net.connect("brake_valve.delivery", "test_reservoir.port")
+    if c["control_leak_area"] < 0:
+        raise netsim.ParameterError(f"trailer.build: control_leak_area must be >= 0, not {c['control_leak_area']}")
+    if c["control_leak_area"] > 0:
+        from components import Leak
+
+        net.add(Leak("control_leak", area=c["control_leak_area"]))
+        net.connect("test_reservoir.port", "control_leak.port")
     add_trailer(net, "test_reservoir.port", "rig_supply.port",
                 **{k: v for k, v in c.items() if k in TRAILER_DEFAULTS})
     return net
@@ -137,6 +145,9 @@ class TestReservoir(Reservoir):
 
 
 SCENARIOS = {
+    "control-leak": dict(
+        description="a 30 mm^2 leak at the control gladhand (a torn seal): slower, lower application",
+        build={"control_leak_area": 30e-6}, t_end=1.0, inputs={"brake_valve.command": Step(0.05, -1.0, 1.0)}),
     "full-application": dict(
         description="test-rig brake valve opened at t = 0.05 s",
         build={}, t_end=1.0, inputs={"brake_valve.command": Step(0.05, -1.0, 1.0)}),
