@@ -130,7 +130,7 @@ def test_hold_keeps_the_delivery_while_the_control_rises():
 def test_exhaust_vents_the_dome_and_empties_the_delivery():
     """ABS exhaust (both solenoids) during a steady 600 kPa service application:
     the dome vents, the piston lifts off the poppet and the delivery empties to
-    below 5 psi within 0.15 s (measured 0.1 s for two Type 30 chambers). A
+    below 5 psi within 0.15 s (measured 0.12 s for two Type 30 chambers). A
     brief 10 ms exhaust followed by hold leaves it lapped at an intermediate,
     steady level (the exhaust recloses asymptotically, below 1 um lift by 0.74 s;
     the dome keeps its mass; its pressure still falls from 600 to
