@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 
 from netsim import StateSpec
-from netsim.gas import CP_AIR, R_AIR, isentropic_temperature, orifice_mass_flow, volume_pressure_rate
+from netsim.gas import CP_AIR, R_AIR, isentropic_temperature, orifice_flow, volume_pressure_rate
 
 __all__ = [
     "Thermal",
@@ -288,9 +288,4 @@ def seat_flow(p1, T1, p2, T2, cda, b_lam):
     mdot, H : array
         Mass flow [kg/s] and enthalpy flow cp T_u mdot [W], positive 1 -> 2.
     """
-    band = (1.0 - b_lam) * np.maximum(np.maximum(p1, p2), 1.0)
-    z = np.clip(0.5 + 0.5 * (p1 - p2) / band, 0.0, 1.0)
-    w = z * z * (3.0 - 2.0 * z)
-    Tu = w * T1 + (1.0 - w) * T2
-    m = orifice_mass_flow(p1, Tu, p2, Tu, cda, b_lam)
-    return m, CP_AIR * Tu * m
+    return orifice_flow(p1, T1, p2, T2, cda, b_lam)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, orifice_mass_flow
+from netsim.gas import B_LAM_DEFAULT, R_CRIT, orifice_flow
 
 
 class AveragedModulatorParams(Parameters):
@@ -61,11 +61,9 @@ class AveragedModulator(Component):
     def port_flows(cls, g, x, u, P, T):
         d = u["duty"]
         q = g.p
-        m1 = orifice_mass_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], d * q.cd * q.supply_area, q.b_lam)
-        m2 = orifice_mass_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"],
+        m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], d * q.cd * q.supply_area, q.b_lam)
+        m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"],
                                (1.0 - d) * q.cd * q.exhaust_area, q.b_lam)
-        h1 = CP_AIR * np.where(m1 >= 0, T["supply"], T["delivery"]) * m1
-        h2 = CP_AIR * np.where(m2 >= 0, T["delivery"], T["exhaust"]) * m2
         return ({"supply": m1, "delivery": m2 - m1, "exhaust": -m2},
                 {"supply": h1, "delivery": h2 - h1, "exhaust": -h2})
 

@@ -157,7 +157,7 @@ class BrakeChamber(Component):
             return np.broadcast_to(g.p.temperature, x["p"].shape)
         if mode == "isentropic":
             return isentropic_temperature(x["p"], g.p.pressure, g.p.temperature)
-        return x["p"] * V / (np.maximum(x["m"], 1e-300) * R_AIR)
+        return np.maximum(x["p"], 1.0) * V / (np.maximum(x["m"], 1e-300) * R_AIR)
 
     @classmethod
     def node_state(cls, g, x, u):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, orifice_mass_flow
+from netsim.gas import B_LAM_DEFAULT, R_CRIT, orifice_flow
 
 __all__ = ["Leak", "LeakParams"]
 
@@ -83,8 +83,7 @@ class Leak(Component):
     def port_flows(cls, g, x, u, P, T):
         q = g.p
         p, t = P["port"], T["port"]
-        m = orifice_mass_flow(p, t, q.p_atm, q.T_atm, q.cd * q.area, q.b_lam)
-        H = CP_AIR * np.where(m >= 0.0, t, q.T_atm) * m
+        m, H = orifice_flow(p, t, q.p_atm, q.T_atm, q.cd * q.area, q.b_lam)
         return {"port": m}, {"port": H}
 
     @classmethod

@@ -46,7 +46,7 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_mass_flow)
+from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_flow)
 from netsim.units import INCH
 
 __all__ = ["Line", "LineParams", "HOSE_BORE", "MAX_SEGMENTS", "POINTS_PER_WAVELENGTH"]
@@ -504,8 +504,7 @@ class Line(Component):
 
     @classmethod
     def _lowpass_flow(cls, g, x, P, T):
-        m = orifice_mass_flow(x["p_f"], T["a"], P["b"], T["b"], g.p.cda, g.p.b_lam)
-        H = CP_AIR * np.where(m >= 0.0, T["a"], T["b"]) * m
+        m, H = orifice_flow(x["p_f"], T["a"], P["b"], T["b"], g.p.cda, g.p.b_lam)
         return m, H
 
     @classmethod

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, orifice_mass_flow
+from netsim.gas import B_LAM_DEFAULT, R_CRIT, orifice_flow
 
 
 class ModulatorParams(Parameters):
@@ -56,10 +56,8 @@ class Modulator(Component):
         q = g.p
         a_build = np.where(cmd > 0.5, q.cd * q.supply_area, 0.0)
         a_exh = np.where(cmd < -0.5, q.cd * q.exhaust_area, 0.0)
-        m1 = orifice_mass_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], a_build, q.b_lam)
-        m2 = orifice_mass_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"], a_exh, q.b_lam)
-        h1 = CP_AIR * np.where(m1 >= 0, T["supply"], T["delivery"]) * m1
-        h2 = CP_AIR * np.where(m2 >= 0, T["delivery"], T["exhaust"]) * m2
+        m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], a_build, q.b_lam)
+        m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"], a_exh, q.b_lam)
         return ({"supply": m1, "delivery": m2 - m1, "exhaust": -m2},
                 {"supply": h1, "delivery": h2 - h1, "exhaust": -h2})
 

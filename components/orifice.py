@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 
 from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, jobson_contraction, orifice_mass_flow
+from netsim.gas import B_LAM_DEFAULT, R_CRIT, jobson_contraction, orifice_flow
 
 
 class OrificeParams(Parameters):
@@ -70,8 +70,7 @@ class Orifice(Component):
     @classmethod
     def flow(cls, g, P, T, opening=1.0):
         pa, pb = P["a"], P["b"]
-        mdot = orifice_mass_flow(pa, T["a"], pb, T["b"], discharge_area(g, pa, pb, g.p.area * opening), g.p.b_lam)
-        return mdot, CP_AIR * np.where(mdot >= 0, T["a"], T["b"]) * mdot
+        return orifice_flow(pa, T["a"], pb, T["b"], discharge_area(g, pa, pb, g.p.area * opening), g.p.b_lam)
 
     @classmethod
     def port_flows(cls, g, x, u, P, T):

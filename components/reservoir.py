@@ -77,7 +77,7 @@ class Reservoir(Component):
             return np.broadcast_to(g.p.temperature, x["p"].shape)
         if mode == "isentropic":
             return isentropic_temperature(x["p"], g.p.pressure, g.p.temperature)
-        return x["p"] * g.p.volume / (np.maximum(x["m"], 1e-300) * R_AIR)
+        return np.maximum(x["p"], 1.0) * g.p.volume / (np.maximum(x["m"], 1e-300) * R_AIR)
 
     @classmethod
     def node_state(cls, g, x, u):

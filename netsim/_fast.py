@@ -53,6 +53,8 @@ def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
         return 0.0
     if pd < 0.0:
         pd = 0.0
+    if Tu < 1.0:  # a solver trial state below 1 K: keep the flow finite
+        Tu = 1.0
     r = pd / pu
     if r < _RC:
         f = _FC
@@ -65,5 +67,24 @@ def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
 
 @numba.vectorize(["float64(float64, float64, float64)"], cache=True)
 def isentropic_temperature(p, p0, T0):
-    """T0 (max(p, 0)/p0)^((gamma-1)/gamma) [K]."""
-    return T0 * (p / p0 if p > 0.0 else 0.0) ** ((_G - 1.0) / _G)
+    """T0 (max(p, 1 Pa)/p0)^((gamma-1)/gamma) [K] (the floor keeps T > 0 for trial states)."""
+    return T0 * ((p if p > 1.0 else 1.0) / p0) ** ((_G - 1.0) / _G)
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+def upstream_temperature(p1, T1, p2, T2, b_lam):
+    """Upstream temperature blended across zero pressure difference: T1 beyond
+    the laminar band for flow 1 -> 2, T2 for 2 -> 1, a C1 smoothstep between."""
+    hi = p1 if p1 > p2 else p2
+    if hi < 1.0:
+        hi = 1.0
+    band = (1.0 - b_lam) * hi
+    if band <= 0.0:
+        return T1 if p1 >= p2 else T2
+    z = 0.5 + 0.5 * (p1 - p2) / band
+    if z <= 0.0:
+        return T2
+    if z >= 1.0:
+        return T1
+    w = z * z * (3.0 - 2.0 * z)
+    return w * T1 + (1.0 - w) * T2

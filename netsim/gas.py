@@ -40,6 +40,7 @@ __all__ = [
     "jobson_contraction",
     "orifice_mass_flow",
     "orifice_mass_flow_reference",
+    "orifice_flow",
     "isentropic_temperature_reference",
     "iso6358_mass_flow",
     "isentropic_temperature",
@@ -226,6 +227,49 @@ def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
     return m if np.ndim(m) else float(m)
 
 
+def orifice_flow(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
+    """Mass and enthalpy flow from side 1 to side 2 through an orifice, smooth at zero flow.
+
+    The laminar conductance scales with ``1/sqrt(T_u)``, so with different
+    temperatures on the two sides the plain law (:func:`orifice_mass_flow`)
+    has a slope jump exactly at ``p1 = p2``, where every valve sits in a hold.
+    Inside the laminar band ``|p1 - p2| < (1 - b_lam) max(p1, p2)`` this uses
+    the upstream temperature ``T_u = w T1 + (1 - w) T2`` with a C1 smoothstep
+    weight ``w`` (1 for flow from side 1 beyond the band, 0 from side 2), for
+    the flow and its enthalpy ``H = cp T_u mdot``; outside the band it is the
+    plain law.
+
+    Parameters
+    ----------
+    p1, p2 : float or array
+        Absolute pressures [Pa].
+    T1, T2 : float or array
+        Temperatures [K].
+    cda : float or array
+        Effective area Cd a [m^2].
+    b_lam : float or array
+        Laminar threshold pressure ratio [-].
+
+    Returns
+    -------
+    mdot : array
+        Mass flow from 1 to 2 [kg/s].
+    H : array
+        Enthalpy flow from 1 to 2 [W].
+
+    Examples
+    --------
+    Equal temperatures: the plain law, and H = cp T mdot:
+
+    >>> m, H = orifice_flow(5e5, 300.0, 2e5, 300.0, 1e-5)
+    >>> round(float(m), 6), round(float(H / (CP_AIR * 300.0 * m)), 12)
+    (0.011667, 1.0)
+    """
+    Tu = _fast.upstream_temperature(p1, T1, p2, T2, b_lam)
+    m = _fast.orifice_mass_flow(p1, Tu, p2, Tu, cda, b_lam)
+    return m, CP_AIR * Tu * m
+
+
 def orifice_mass_flow_reference(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
     """Bidirectional isentropic orifice mass flow from side 1 to side 2.
 
@@ -334,7 +378,8 @@ def isentropic_temperature_reference(p, p0, T0):
     Parameters
     ----------
     p : float or array
-        Pressure [Pa] (negative values are treated as zero).
+        Pressure [Pa] (values below 1 Pa, which only solver trial states
+        reach, are taken as 1 Pa so that T stays positive).
     p0 : float or array
         Reference (initial) pressure [Pa].
     T0 : float or array
@@ -352,7 +397,7 @@ def isentropic_temperature_reference(p, p0, T0):
     >>> round(float(isentropic_temperature(951e3, 101325.0, 298.0)), 1)
     565.0
     """
-    T = T0 * (np.maximum(p, 0.0) / p0) ** ((GAMMA - 1.0) / GAMMA)
+    T = T0 * (np.maximum(p, 1.0) / p0) ** ((GAMMA - 1.0) / GAMMA)
     return T if np.ndim(T) else float(T)
 
 

@@ -297,8 +297,11 @@ def test_isentropic_temperature():
     assert isentropic_temperature(951e3, 101325.0, 298.0) == pytest.approx(298.0 * (951e3 / 101325.0) ** (0.4 / 1.4), rel=1e-14)
     assert round(isentropic_temperature(951e3, 101325.0, 298.0), 1) == 565.0
     assert isentropic_temperature(5e5, 5e5, 300.0) == 300.0
-    assert isentropic_temperature(0.0, 5e5, 300.0) == 0.0
-    assert isentropic_temperature(-1.0, 5e5, 300.0) == 0.0
+    # below 1 Pa (solver trial states only) the pressure is floored at 1 Pa so T stays > 0
+    T_floor = 300.0 * (1.0 / 5e5) ** (0.4 / 1.4)
+    assert isentropic_temperature(0.0, 5e5, 300.0) == pytest.approx(T_floor, rel=1e-12)
+    assert isentropic_temperature(-1e5, 5e5, 300.0) == pytest.approx(T_floor, rel=1e-12)
+    assert T_floor > 0
     # round trip: p0 -> p1 -> p0
     T1 = isentropic_temperature(2e5, 8e5, 320.0)
     assert isentropic_temperature(8e5, 2e5, T1) == pytest.approx(320.0, rel=1e-14)
