@@ -15,7 +15,6 @@ import platform
 import statistics
 import time
 
-import numpy as np
 
 import netsim
 from components import BrakeChamber, Orifice, Reservoir

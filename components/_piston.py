@@ -19,7 +19,7 @@ from typing import Literal
 import numpy as np
 
 from netsim import StateSpec
-from netsim.gas import CP_AIR, R_AIR, isentropic_temperature, orifice_flow, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, orifice_flow, volume_pressure_rate
 
 __all__ = [
     "Thermal",

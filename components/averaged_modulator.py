@@ -2,20 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
+from netsim import InputSpec
 
-from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, R_CRIT, orifice_flow
-
-
-class AveragedModulatorParams(Parameters):
-    supply_area: float = param(unit="m^2", doc="Build aperture a_R (supply -> delivery)", gt=0.0)
-    exhaust_area: float = param(unit="m^2", doc="Exhaust aperture a_E (delivery -> exhaust)", gt=0.0)
-    cd: float = param(0.8, unit="-", doc="Discharge coefficient of both apertures", gt=0.0, le=1.0)
-    b_lam: float = param(B_LAM_DEFAULT, unit="-", doc="Laminar threshold pressure ratio", gt=R_CRIT, lt=1.0)
+from .modulator import TwoPathModulator
 
 
-class AveragedModulator(Component):
+class AveragedModulator(TwoPathModulator):
     """Cycle-averaged model of a modulator switched between build and exhaust.
 
     A pressure controller that pulses the seed's three-state modulator between
@@ -41,32 +33,10 @@ class AveragedModulator(Component):
     ``mdot_supply``, ``mdot_exhaust`` [kg/s] (cycle averages).
     """
 
-    Params = AveragedModulatorParams
-    ports = (
-        PortSpec("supply", "flow", "from the reservoir"),
-        PortSpec("delivery", "flow", "to the brake chamber"),
-        PortSpec("exhaust", "flow", "to atmosphere"),
-    )
     inputs = (InputSpec("duty", "-", "fraction of the PWM period in build (the rest in exhaust)",
                         default=1.0, bounds=(0.0, 1.0)),)
-    variables = (
-        VariableSpec("mdot_supply", "kg/s", "cycle-averaged mass flow supply -> delivery"),
-        VariableSpec("mdot_exhaust", "kg/s", "cycle-averaged mass flow delivery -> exhaust"),
-    )
-
-    def __init__(self, name: str, supply_area: float, exhaust_area: float, cd: float = 0.8, **kw):
-        super().__init__(name, supply_area=supply_area, exhaust_area=exhaust_area, cd=cd, **kw)
 
     @classmethod
-    def port_flows(cls, g, x, u, P, T):
-        d = u["duty"]
-        q = g.p
-        m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], d * q.cd * q.supply_area, q.b_lam)
-        m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"],
-                               (1.0 - d) * q.cd * q.exhaust_area, q.b_lam)
-        return ({"supply": m1, "delivery": m2 - m1, "exhaust": -m2},
-                {"supply": h1, "delivery": h2 - h1, "exhaust": -h2})
-
-    @classmethod
-    def outputs(cls, g, x, u, P, T, m, H):
-        return {"mdot_supply": m["supply"], "mdot_exhaust": -m["exhaust"]}
+    def areas(cls, g, u):
+        d, q = u["duty"], g.p
+        return d * q.cd * q.supply_area, (1.0 - d) * q.cd * q.exhaust_area

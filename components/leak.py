@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 
 from netsim import Component, Parameters, PortSpec, VariableSpec, param
 from netsim.gas import B_LAM_DEFAULT, R_CRIT, orifice_flow

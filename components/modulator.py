@@ -15,7 +15,45 @@ class ModulatorParams(Parameters):
     b_lam: float = param(B_LAM_DEFAULT, unit="-", doc="Laminar threshold pressure ratio", gt=R_CRIT, lt=1.0)
 
 
-class Modulator(Component):
+class TwoPathModulator(Component):
+    """Base of modulators made of a build path (supply -> delivery) and an
+    exhaust path (delivery -> exhaust): subclasses give the effective areas
+    from their inputs in :meth:`areas`."""
+
+    Params = ModulatorParams
+    ports = (
+        PortSpec("supply", "flow", "from the reservoir (or relay valve / foot valve)"),
+        PortSpec("delivery", "flow", "to the brake chamber"),
+        PortSpec("exhaust", "flow", "to atmosphere"),
+    )
+    variables = (
+        VariableSpec("mdot_supply", "kg/s", "mass flow supply -> delivery"),
+        VariableSpec("mdot_exhaust", "kg/s", "mass flow delivery -> exhaust"),
+    )
+
+    def __init__(self, name: str, supply_area: float, exhaust_area: float, cd: float = 0.8, **kw):
+        super().__init__(name, supply_area=supply_area, exhaust_area=exhaust_area, cd=cd, **kw)
+
+    @classmethod
+    def areas(cls, g, u):
+        """Effective areas Cd a [m^2] of the build and exhaust paths."""
+        raise NotImplementedError
+
+    @classmethod
+    def port_flows(cls, g, x, u, P, T):
+        a_build, a_exh = cls.areas(g, u)
+        b = g.p.b_lam
+        m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], a_build, b)
+        m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"], a_exh, b)
+        return ({"supply": m1, "delivery": m2 - m1, "exhaust": -m2},
+                {"supply": h1, "delivery": h2 - h1, "exhaust": -h2})
+
+    @classmethod
+    def outputs(cls, g, x, u, P, T, m, H):
+        return {"mdot_supply": m["supply"], "mdot_exhaust": -m["exhaust"]}
+
+
+class Modulator(TwoPathModulator):
     """Three-state modulator of the seed (physics.md section 6).
 
     Input ``command``: +1 build (supply -> delivery through ``supply_area``),
@@ -35,32 +73,9 @@ class Modulator(Component):
     ``mdot_supply`` (supply -> delivery) and ``mdot_exhaust`` (delivery -> exhaust) [kg/s].
     """
 
-    Params = ModulatorParams
-    ports = (
-        PortSpec("supply", "flow", "from the reservoir (or relay valve / foot valve)"),
-        PortSpec("delivery", "flow", "to the brake chamber"),
-        PortSpec("exhaust", "flow", "to atmosphere"),
-    )
     inputs = (InputSpec("command", "-", "+1 build, 0 hold, -1 exhaust", default=1.0, values=(-1.0, 0.0, 1.0)),)
-    variables = (
-        VariableSpec("mdot_supply", "kg/s", "mass flow supply -> delivery"),
-        VariableSpec("mdot_exhaust", "kg/s", "mass flow delivery -> exhaust"),
-    )
-
-    def __init__(self, name: str, supply_area: float, exhaust_area: float, cd: float = 0.8, **kw):
-        super().__init__(name, supply_area=supply_area, exhaust_area=exhaust_area, cd=cd, **kw)
 
     @classmethod
-    def port_flows(cls, g, x, u, P, T):
-        cmd = u["command"]
-        q = g.p
-        a_build = np.where(cmd > 0.5, q.cd * q.supply_area, 0.0)
-        a_exh = np.where(cmd < -0.5, q.cd * q.exhaust_area, 0.0)
-        m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], a_build, q.b_lam)
-        m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"], a_exh, q.b_lam)
-        return ({"supply": m1, "delivery": m2 - m1, "exhaust": -m2},
-                {"supply": h1, "delivery": h2 - h1, "exhaust": -h2})
-
-    @classmethod
-    def outputs(cls, g, x, u, P, T, m, H):
-        return {"mdot_supply": m["supply"], "mdot_exhaust": -m["exhaust"]}
+    def areas(cls, g, u):
+        cmd, q = u["command"], g.p
+        return np.where(cmd > 0.5, q.cd * q.supply_area, 0.0), np.where(cmd < -0.5, q.cd * q.exhaust_area, 0.0)

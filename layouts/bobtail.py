@@ -35,6 +35,7 @@ Sources and assumptions (see ``docs/layouts/bobtail.md``):
 from __future__ import annotations
 
 import netsim
+from layouts._common import merged
 from components import Atmosphere, BrakeChamber, Reservoir
 from components.check_valve import CheckValve
 from components.foot_valve import FootValve
@@ -42,7 +43,7 @@ from components.line import Line
 from components.quick_release import QuickReleaseValve
 from components.relay_valve import RelayValve
 from components.solenoid_modulator import SolenoidModulator
-from netsim.signals import Pulses, Ramp, Schedule, Step
+from netsim.signals import Ramp, Schedule, Step
 from netsim.units import INCH, psig
 
 WHEEL_ENDS = ("fl", "fr", "rl", "rr")
@@ -86,10 +87,7 @@ DEFAULTS = dict(
 
 def build(**overrides) -> netsim.Network:
     """The bobtail tractor; keyword overrides of :data:`DEFAULTS`."""
-    unknown = set(overrides) - set(DEFAULTS)
-    if unknown:
-        raise netsim.ParameterError(f"bobtail.build: unknown override(s) {sorted(unknown)}; known: {sorted(DEFAULTS)}")
-    c = {**DEFAULTS, **overrides}
+    c = merged("bobtail.build", DEFAULTS, overrides)
     T = c["temperature"]
     net = netsim.Network("bobtail", meta={
         "vehicle": "tractor",
@@ -119,7 +117,7 @@ def build(**overrides) -> netsim.Network:
         return net.add(Line(name, length=length, bore=bore, ends=ends, pressure=pressure, temperature=T,
                             f_max=c["f_max"]))
 
-    fv = net.add(FootValve("foot_valve", temperature=T))
+    net.add(FootValve("foot_valve", temperature=T))
     line("line_fv_primary", c["supply_line_length"], c["supply_bore"], "flow-volume", p0)
     line("line_fv_secondary", c["supply_line_length"], c["supply_bore"], "flow-volume", p0)
     net.connect("primary_tank.port", "line_fv_primary.a")

@@ -17,6 +17,7 @@ Scenarios (sampled at 1 ms, as the seed's dSpace data):
 from __future__ import annotations
 
 import netsim
+from layouts._common import merged
 from components import Atmosphere, BrakeChamber, Modulator, Supply
 from components.averaged_modulator import AveragedModulator
 from netsim.signals import Pulses, Schedule
@@ -45,11 +46,7 @@ DEFAULTS = dict(
 
 def build(**overrides) -> netsim.Network:
     """The seed rig; keyword overrides of :data:`DEFAULTS` (unknown keys are errors)."""
-    unknown = set(overrides) - set(DEFAULTS)
-    if unknown:
-        raise netsim.ParameterError(
-            f"seed_rig.build: unknown override(s) {sorted(unknown)}; known: {sorted(DEFAULTS)}")
-    c = {**DEFAULTS, **overrides}
+    c = merged("seed_rig.build", DEFAULTS, overrides)
     net = netsim.Network("seed_rig", meta={
         "vehicle": "truck",
         "brake_control": {"input": "mod.command", "applied": 1.0, "released": -1.0},

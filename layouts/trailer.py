@@ -33,6 +33,7 @@ Sources and assumptions (``docs/layouts/trailer.md``):
 from __future__ import annotations
 
 import netsim
+from layouts._common import merged
 from components import Atmosphere, BrakeChamber, Modulator, Reservoir, Supply
 from components.check_valve import CheckValve
 from components.line import Line
@@ -70,10 +71,7 @@ def add_trailer(net: netsim.Network, control_node: str, supply_node: str, prefix
     ``control_node`` (the control gladhand), its supply hose ``supply_node``.
 
     Component names get ``prefix`` (``"trailer_"`` in the tractor-trailer)."""
-    unknown = set(overrides) - set(TRAILER_DEFAULTS)
-    if unknown:
-        raise netsim.ParameterError(f"trailer: unknown override(s) {sorted(unknown)}; known: {sorted(TRAILER_DEFAULTS)}")
-    c = {**TRAILER_DEFAULTS, **overrides}
+    c = merged("trailer", TRAILER_DEFAULTS, overrides)
     T = c["temperature"]
     P = prefix
     chambers = {w: BrakeChamber.type30(f"{P}chamber_{w}", temperature=T) for w in CHAMBERS}
@@ -108,10 +106,7 @@ def add_trailer(net: netsim.Network, control_node: str, supply_node: str, prefix
 
 def build(**overrides) -> netsim.Network:
     """The trailer on its FMVSS 121 test-rig stand-in; keyword overrides of :data:`DEFAULTS`."""
-    unknown = set(overrides) - set(DEFAULTS)
-    if unknown:
-        raise netsim.ParameterError(f"trailer.build: unknown override(s) {sorted(unknown)}; known: {sorted(DEFAULTS)}")
-    c = {**DEFAULTS, **overrides}
+    c = merged("trailer.build", DEFAULTS, overrides)
     T = c["temperature"]
     net = netsim.Network("trailer", meta={
         "vehicle": "trailer",

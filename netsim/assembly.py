@@ -20,7 +20,6 @@ volumes two connections away.
 
 from __future__ import annotations
 
-import networkx as nx
 import numpy as np
 import scipy.sparse as sp
 
