@@ -180,15 +180,16 @@ def build(**overrides) -> netsim.Network:
 
 
 def _abs_cycle(wheel: str, t0: float, t1: float, step: float = 0.02):
-    """Solenoid schedules for build / hold / exhaust each ``step`` seconds on ``wheel``."""
-    hold, exh = [(0.0, 0.0)], [(0.0, 0.0)]
-    t, phase = t0, 0
-    while t < t1 - 1e-12:
-        h, e = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0))[phase % 3]  # build, hold, exhaust
-        hold.append((t, h))
-        exh.append((t, e))
-        t += step
-        phase += 1
+    """Solenoid schedules cycling build / hold / exhaust, ``step`` seconds each,
+    on ``wheel``'s modulator from ``t0`` to ``t1`` (both solenoids off outside)."""
+    phases = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0))  # (hold, exhaust): build, hold, exhaust
+    hold, exh = ([(0.0, 0.0)], [(0.0, 0.0)]) if t0 > 0 else ([], [])
+    k = 0
+    while t0 + k * step < t1 - 1e-12:
+        h, e = phases[k % 3]
+        hold.append((t0 + k * step, h))
+        exh.append((t0 + k * step, e))
+        k += 1
     hold.append((t1, 0.0))
     exh.append((t1, 0.0))
     return {f"mod_{wheel}.hold": Schedule(hold), f"mod_{wheel}.exhaust": Schedule(exh)}
