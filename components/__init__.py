@@ -6,6 +6,7 @@ Boundaries and volumes: :class:`Supply`, :class:`Atmosphere`, :class:`Reservoir`
 :class:`RelayValve`, :class:`QuickReleaseValve`, :class:`Modulator` (the
 seed's three-state command), :class:`SolenoidModulator` (two solenoids with
 diaphragm lag), :class:`AveragedModulator` (duty ratio, for linearization),
+:class:`ProportionalValve` (EBS-style pressure command),
 :class:`TrailerRelayModulator`.
 """
 
@@ -18,6 +19,7 @@ from .leak import Leak
 from .line import HOSE_BORE, Line
 from .modulator import Modulator
 from .orifice import Orifice
+from .proportional_valve import ProportionalValve
 from .quick_release import QuickReleaseValve
 from .relay_valve import RelayValve
 from .reservoir import Reservoir
@@ -27,5 +29,5 @@ from .trailer_relay_modulator import TrailerRelayModulator
 __all__ = [
     "Atmosphere", "Supply", "Reservoir", "Orifice", "BrakeChamber", "Modulator",
     "Leak", "CheckValve", "Line", "HOSE_BORE", "FootValve", "RelayValve", "QuickReleaseValve",
-    "SolenoidModulator", "AveragedModulator", "TrailerRelayModulator",
+    "SolenoidModulator", "AveragedModulator", "ProportionalValve", "TrailerRelayModulator",
 ]

@@ -37,6 +37,6 @@ class AveragedModulator(TwoPathModulator):
                         default=1.0, bounds=(0.0, 1.0)),)
 
     @classmethod
-    def areas(cls, g, u):
+    def areas(cls, g, u, P):
         d, q = u["duty"], g.p
         return d * q.cd * q.supply_area, (1.0 - d) * q.cd * q.exhaust_area

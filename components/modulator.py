@@ -35,13 +35,14 @@ class TwoPathModulator(Component):
         super().__init__(name, supply_area=supply_area, exhaust_area=exhaust_area, cd=cd, **kw)
 
     @classmethod
-    def areas(cls, g, u):
-        """Effective areas Cd a [m^2] of the build and exhaust paths."""
+    def areas(cls, g, u, P):
+        """Effective areas Cd a [m^2] of the build and exhaust paths (``P``: the
+        ports' node pressures)."""
         raise NotImplementedError
 
     @classmethod
     def port_flows(cls, g, x, u, P, T):
-        a_build, a_exh = cls.areas(g, u)
+        a_build, a_exh = cls.areas(g, u, P)
         b = g.p.b_lam
         m1, h1 = orifice_flow(P["supply"], T["supply"], P["delivery"], T["delivery"], a_build, b)
         m2, h2 = orifice_flow(P["delivery"], T["delivery"], P["exhaust"], T["exhaust"], a_exh, b)
@@ -76,6 +77,6 @@ class Modulator(TwoPathModulator):
     inputs = (InputSpec("command", "-", "+1 build, 0 hold, -1 exhaust", default=1.0, values=(-1.0, 0.0, 1.0)),)
 
     @classmethod
-    def areas(cls, g, u):
+    def areas(cls, g, u, P):
         cmd, q = u["command"], g.p
         return np.where(cmd > 0.5, q.cd * q.supply_area, 0.0), np.where(cmd < -0.5, q.cd * q.exhaust_area, 0.0)
