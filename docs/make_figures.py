@@ -82,11 +82,8 @@ def full_apply(res):
     fine = seed_rig.build().simulate(t_end=0.01, output_step=1e-5)  # push-out at 10 us resolution
     t_out = fine.crossing("chamber.x", 0.0)
     q = seed_rig.build()["chamber"].params
-    k_damp = 2.0 * np.sqrt(q.stop_stiffness * q.mass)
-    pen = fine["chamber.x"] < 0.0
-    pull = np.where(pen, -q.stop_stiffness * fine["chamber.x"] - k_damp * fine["chamber.v"], 0.0).min()
     print(f"  piston leaves its stop (x > 0):        t = {t_out * 1e3:.2f} ms, p = {fine.at('chamber.p', t_out) / 1e3:.1f} kPa "
-          f"(static {(P_ATM + (q.spring_preload + q.coulomb) / q.area) / 1e3:.1f} kPa; stop pulls up to {-pull:.0f} N)")
+          f"(static {(P_ATM + (q.spring_preload + q.coulomb) / q.area) / 1e3:.1f} kPa; the stop only pushes)")
     print(f"  free-stroke plateau (2 mm < x < 12.7): p = {p[free].min() / 1e3:.0f}-{p[free].max() / 1e3:.0f} kPa abs "
           f"({kpa_to_psig(p[free].min() / 1e3):.1f}-{kpa_to_psig(p[free].max() / 1e3):.1f} psig), "
           f"v up to {res['chamber.v'][free].max():.2f} m/s")

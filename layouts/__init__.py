@@ -2,4 +2,4 @@
 returning a :class:`netsim.Network`, and ``SCENARIOS``: named runs
 (``t_end``, ``inputs``, ``description``)."""
 
-__all__ = ["seed_rig"]
+__all__ = ["seed_rig", "bobtail", "trailer", "tractor_trailer"]

@@ -31,17 +31,6 @@ def _fsub(r):
     return math.sqrt(v) if v > 0.0 else 0.0
 
 
-@numba.vectorize(["float64(float64, float64)"], cache=True)
-def flow_function(r, b_lam):
-    """f(r) with the laminar branch above b_lam (b_lam >= 1 disables it)."""
-    if r < _RC:
-        return _FC
-    if r > b_lam:
-        rr = r if r < 1.0 else 1.0
-        return _fsub(b_lam) * (1.0 - rr) / (1.0 - b_lam)
-    return _fsub(r)
-
-
 @numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
 def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
     """Bidirectional orifice mass flow from side 1 to side 2 [kg/s]."""

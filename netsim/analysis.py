@@ -149,7 +149,7 @@ def reduce(lin, order: int, method: str = "balanced") -> Reduction:
         raise ValueError(f"reduce: order must be in [1, {n}], not {order}")
     order = int(order)
     if method == "balanced":
-        hsv = np.asarray(control.hsvd(lin))
+        hsv = np.real(np.asarray(control.hsvd(lin)))
         red = control.balred(lin, order, method="truncate")
         bound = float(2.0 * np.sum(hsv[order:]))
         red = control.ss(red.A, red.B, red.C, red.D, inputs=lin.input_labels, outputs=lin.output_labels,

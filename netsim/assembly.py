@@ -13,9 +13,11 @@ One right-hand-side call runs, for every group, three array kernels:
    summed into the nodes with one ``bincount``;
 3. ``derivatives``: every group computes its state derivatives.
 
-The Jacobian sparsity follows from the graph: a component's derivatives depend
-on its own states, on its neighbours' and, through a flow element, on the
-volumes two connections away.
+The Jacobian sparsity follows from the graph and the components' declarations
+(:meth:`Assembly._sparsity`): by default a component's derivatives depend on
+its own states, on its neighbours' and, through a flow element, on the
+volumes two connections away; spatially resolved components (lines) declare
+banded patterns.
 """
 
 from __future__ import annotations

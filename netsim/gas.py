@@ -265,6 +265,7 @@ def orifice_flow(p1, T1, p2, T2, cda, b_lam=B_LAM_DEFAULT):
     >>> round(float(m), 6), round(float(H / (CP_AIR * 300.0 * m)), 12)
     (0.011667, 1.0)
     """
+    b_lam = 2.0 if b_lam is None else b_lam  # None: the pure isentropic law, no laminar band
     Tu = _fast.upstream_temperature(p1, T1, p2, T2, b_lam)
     m = _fast.orifice_mass_flow(p1, Tu, p2, Tu, cda, b_lam)
     return m, CP_AIR * Tu * m

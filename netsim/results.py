@@ -26,7 +26,9 @@ class Result:
 
     ``res["tank.p"]`` is an array over ``res.time``; ``res.names`` lists all
     signals, ``res.units[name]`` their SI units. ``res.stats`` holds solver
-    counts (``nfev``, ``njev``, ``nlu``, ``segments``, ``wall_time``).
+    counts (``nfev`` and ``rhs_calls``: right-hand-side evaluations, ``njev``:
+    Jacobians, ``nlu``: LU factorizations (scipy methods only), ``segments``,
+    ``wall_time`` [s]).
     """
 
     def __init__(self, time, data, units, network="", stats=None, states=None, state_names=()):

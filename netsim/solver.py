@@ -1,10 +1,13 @@
 """Time integration of an assembled network.
 
 The run is split into segments at every breakpoint of every input signal;
-each segment is one stiff integration (scipy ``solve_ivp``, BDF by default,
-with the graph's Jacobian sparsity so finite-difference Jacobians cost a few
-grouped right-hand-side calls). Piecewise-constant inputs are evaluated once
-per segment; ramps and callables at every call.
+each segment is one stiff integration: SUNDIALS CVODE (BDF, through
+scikit-sundae) by default, on the states reordered by reverse Cuthill-McKee,
+with a banded direct solver fed by a colored finite-difference Jacobian that
+costs one batched kernel evaluation (sparse or dense solvers otherwise), or
+scipy's ``solve_ivp`` (BDF/Radau with the sparsity pattern, LSODA).
+Piecewise-constant inputs are evaluated once per segment; ramps and callables
+at every call.
 """
 
 from __future__ import annotations

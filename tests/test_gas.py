@@ -353,3 +353,27 @@ def test_compiled_kernels_equal_reference():
     assert np.allclose(fast, ref, rtol=1e-12, atol=1e-18)
     Tf = gas.isentropic_temperature(p1, 101325.0, 298.0)
     assert np.allclose(Tf, gas.isentropic_temperature_reference(p1, 101325.0, 298.0), rtol=1e-12)
+
+
+def test_orifice_flow_blends_upstream_temperature():
+    """gas.orifice_flow: outside the laminar band it is the plain law with the
+    upstream side's temperature; inside, the flow is continuous with a
+    continuous slope across p1 = p2 although T1 != T2 (the plain law's slope
+    jumps by sqrt(T1/T2) there), and H = cp T_u mdot."""
+    from netsim import gas
+
+    p2, T1, T2, cda = 3e5, 400.0, 300.0, 1e-5
+    # outside the band: identical to the plain law
+    for p1 in (6e5, 1.5e5):
+        m, H = gas.orifice_flow(p1, T1, p2, T2, cda)
+        assert m == pytest.approx(gas.orifice_mass_flow(p1, T1, p2, T2, cda), rel=1e-12)
+        Tu = T1 if p1 > p2 else T2
+        assert H == pytest.approx(gas.CP_AIR * Tu * m, rel=1e-12)
+    # across zero flow: slopes from the left and right agree
+    h = 1e-4
+    d = lambda p: (gas.orifice_flow(p + h, T1, p2, T2, cda)[0] - gas.orifice_flow(p - h, T1, p2, T2, cda)[0]) / (2 * h)
+    assert d(p2 + 0.01) == pytest.approx(d(p2 - 0.01), rel=1e-3)
+    plain = lambda p: (gas.orifice_mass_flow(p + h, T1, p2, T2, cda) - gas.orifice_mass_flow(p - h, T1, p2, T2, cda)) / (2 * h)
+    assert plain(p2 + 0.01) / plain(p2 - 0.01) == pytest.approx(np.sqrt(T2 / T1), rel=1e-3)
+    assert gas.orifice_flow(p2, T1, p2, T2, cda)[0] == 0.0
+    assert np.isfinite(gas.orifice_flow(5e5, 300.0, 2e5, 300.0, cda, b_lam=None)[0])
