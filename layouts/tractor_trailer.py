@@ -49,6 +49,8 @@ def build(**overrides) -> netsim.Network:
     net.connect("trailer_supply_valve.b", "supply_gladhand.port")
     trailer.add_trailer(net, "control_gladhand.port", "supply_gladhand.port", prefix="trailer_",
                         **{"temperature": T, **trailer_kw})
+    # FMVSS 121 judges the trailer's chambers by the trailer limits (0.50 s / 1.00 s)
+    net.meta["chamber_vehicle"] = {f"trailer_chamber_{w}": "trailer" for w in trailer.CHAMBERS}
     return net
 
 

@@ -75,6 +75,11 @@ def margins(loop, path=None, title=None):
     import control
     import matplotlib
 
+    if isinstance(loop, control.StateSpace) and loop.ninputs == 1 and loop.noutputs == 1:
+        # python-control's state-space path can report a spurious phase crossover
+        # at 0 rad/s from round-off; its transfer-function path does not (for
+        # high orders, where polynomials are ill conditioned, use the response data)
+        loop = control.ss2tf(loop) if loop.nstates <= 20 else control.frd(loop, np.logspace(-4, 6, 4000))
     gm, pm, sm, wpc, wgc, wms = control.stability_margins(loop)
     out = {"gain_margin": float(gm), "phase_margin": float(pm), "stability_margin": float(sm),
            "phase_crossover": float(wpc), "gain_crossover": float(wgc)}
@@ -148,6 +153,13 @@ def reduce(lin, order: int, method: str = "balanced") -> Reduction:
     if not (1 <= int(order) <= n):
         raise ValueError(f"reduce: order must be in [1, {n}], not {order}")
     order = int(order)
+    scale = getattr(lin, "state_scale", None)
+    if scale is not None and len(scale) == n:
+        # states in Pa beside states in m: work on x / scale (a similarity
+        # transform, same transfer function) so the Gramians are well conditioned
+        s = np.asarray(scale, dtype=float)
+        lin = control.ss(lin.A * s[None, :] / s[:, None], lin.B / s[:, None], lin.C * s[None, :], lin.D,
+                         inputs=lin.input_labels, outputs=lin.output_labels, name=lin.name)
     if method == "balanced":
         hsv = np.real(np.asarray(control.hsvd(lin)))
         red = control.balred(lin, order, method="truncate")

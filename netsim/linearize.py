@@ -92,9 +92,10 @@ class OperatingPoint:
         return self.residual <= tol
 
     def __repr__(self) -> str:
+        state = ("given, not solved" if self.message.startswith("given") else
+                 "converged" if self.converged else "NOT converged")
         return (f"<OperatingPoint of {self.network.name!r}: residual {self.residual:.3g} 1/s"
-                f"{' at ' + self.worst if self.worst and self.residual > 0 else ''}, "
-                f"{'converged' if self.converged else 'NOT converged'}>")
+                f"{' at ' + self.worst if self.worst and self.residual > 0 else ''}, {state}>")
 
 
 def _unit(spec):
@@ -338,6 +339,7 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
                      name=name or network.name)
     sys.operating_point = at
     sys.netsim_warnings = msgs
+    sys.state_scale = asm.state_scale.copy()  # nominal magnitudes, used by analysis.reduce to scale
     return sys
 
 

@@ -11,7 +11,9 @@ says what it is and how it is braked, through ``network.meta``::
 The measured locations are the components tagged ``"brake_chamber"`` (their
 ``p`` signal), plus, for FMVSS 121 tractors, components tagged
 ``"gladhand_test_reservoir"`` (the 50 in^3 test reservoir at the trailer
-gladhand). Pressures are gauge against 101325 Pa.
+gladhand). A combination vehicle gives the class of each unit's chambers in
+``meta["chamber_vehicle"] = {"trailer_chamber_l1": "trailer", ...}``; the
+others take ``vehicle``. Pressures are gauge against 101325 Pa.
 
 Limits (physics.md section 10):
 
@@ -131,10 +133,12 @@ class TimingReport:
             for c in self.checks:
                 if c.test == test:
                     ax.axvline(c.limit, color="r", ls="--", lw=0.8)
-            thresholds = {"apply": 60.0, "release": 5.0}
+            thresholds = {"apply": 60.0, "release": 5.0} if self.standard == "FMVSS 121" else {}
             if test in thresholds:
                 ax.axhline(thresholds[test], color="gray", ls=":", lw=0.8)
-            ax.set_xlim(0, max(c.limit for c in self.checks if c.test == test) * 2.0)
+            mine = [c for c in self.checks if c.test == test]
+            seen = [c.measured for c in mine if not math.isnan(c.measured)]
+            ax.set_xlim(0, max([c.limit * 2.0 for c in mine] + [m * 1.2 for m in seen]))
             ax.set_xlabel("time from control movement [s]")
             ax.set_ylabel("pressure [psig]")
             ax.set_title(f"{self.standard}: {test}")
@@ -197,8 +201,12 @@ def fmvss121(network, vehicle: str | None = None, t_max: float = 1.5, settle: fl
     """
     vehicle, ctrl, chambers = _setup(network, vehicle)
     inp, on, off = ctrl["input"], float(ctrl["applied"]), float(ctrl["released"])
-    apply_limit, release_limit = _FMVSS[vehicle]
-    locations = [(c, apply_limit, release_limit) for c in chambers]
+    # a combination declares the class of each unit's chambers: meta["chamber_vehicle"] = {name: class}
+    per_chamber = network.meta.get("chamber_vehicle", {})
+    for name, cls in per_chamber.items():
+        if cls not in _FMVSS:
+            raise InputError(f"network {network.name!r}: meta['chamber_vehicle'][{name!r}] = {cls!r} is not one of {VEHICLES}")
+    locations = [(c, *_FMVSS[per_chamber.get(c, vehicle)]) for c in chambers]
     if vehicle == "tractor":
         locations += [(c.name, *_FMVSS_GLADHAND) for c in network.find(tag="gladhand_test_reservoir")]
     t_max = float(t_max)

@@ -71,3 +71,19 @@ def test_report_plot(rig100, tmp_path):
     rep = fmvss121(rig100)
     rep.plot(tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 5000
+
+
+def test_per_chamber_vehicle_class(rig100):
+    """meta['chamber_vehicle'] gives a unit's class: the tractor-trailer judges
+    its trailer chambers by the trailer limits."""
+    net = seed_rig.build(supply_pressure=psig(100.0))
+    net.meta["chamber_vehicle"] = {"chamber": "trailer"}
+    rep = fmvss121(net)
+    assert [c.limit for c in rep.checks] == [0.50, 1.00]
+    net.meta["chamber_vehicle"] = {"chamber": "car"}
+    with pytest.raises(netsim.InputError, match="chamber_vehicle"):
+        fmvss121(net)
+    from layouts import tractor_trailer
+
+    tt = tractor_trailer.build()
+    assert tt.meta["chamber_vehicle"]["trailer_chamber_l1"] == "trailer"
