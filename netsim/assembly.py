@@ -140,6 +140,10 @@ class Assembly:
         self.input_specs = tuple(specs)
         self.u0 = np.array(u0, dtype=float)
         self.input_index = {n: i for i, n in enumerate(in_names)}
+        for g in self.groups:
+            g.input_slices = {name: slice(int(idx[0]), int(idx[-1]) + 1) for name, idx in g.input_index.items()}
+            assert all(np.array_equal(idx, np.arange(idx[0], idx[-1] + 1)) for idx in g.input_index.values())
+        self._flow_pos = {id(g): dict(sl) for g, sl in self._flow_slices}
 
         # --- variables (outputs)
         self.variable_names, self.variable_units = [], []
@@ -244,7 +248,8 @@ class Assembly:
         return S
 
     def _u(self, g: Group, u: np.ndarray) -> dict:
-        return {name: u[..., idx] for name, idx in g.input_index.items()}
+        # each input's slots are contiguous (assigned component by component): views, no copies
+        return {name: u[..., sl] for name, sl in g.input_slices.items()}
 
     def evaluate(self, x: np.ndarray, u: np.ndarray, want_outputs: bool = False):
         """One evaluation of all kernels.
@@ -287,7 +292,7 @@ class Assembly:
             hn = -(self._flow_matrix @ hflow.T).T
         dx = np.empty_like(x, dtype=float)
         outputs = {} if want_outputs else None
-        flow_pos = {id(g): dict(sl) for g, sl in self._flow_slices}
+        flow_pos = self._flow_pos
         for g in self.groups:
             if not g.state_names and not want_outputs:
                 continue
