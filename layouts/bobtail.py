@@ -78,6 +78,7 @@ DEFAULTS = dict(
     modulator_supply_area=50e-6,    # M-32 class: ~8 mm effective bore (assumed)
     modulator_exhaust_area=60e-6,   # assumed
     modulator_lag=8e-3,             # conventional ABS solenoid valve (physics.md sec. 6)
+    relay_viscous=1500.0,           # relay piston damping [N s/m] (assumed; see build())
     trailer_control=True,           # tractor protection valve and control gladhand with the FMVSS 50 in^3 test reservoir
     tractor_protection_area=30e-6,  # control passage of the tractor protection valve (assumed)
     primary_leak_area=0.0,          # > 0 adds a Leak on the primary tank (fault studies) [m^2]
@@ -127,7 +128,13 @@ def build(**overrides) -> netsim.Network:
     net.connect("foot_valve.exhaust", "atm.port")
 
     # rear: relay valve signalled by the foot valve's primary delivery
-    net.add(RelayValve("relay", temperature=T))
+    # The relay piston's damping (O-rings, the dome's inlet restriction) is not
+    # published. With the component's 500 N s/m the relay hunts against the
+    # weakly damped 6 m control line (its quarter-wave mode near 14 Hz has a
+    # laminar damping ratio of about 1 %), venting 2.4 g of the 12.9 g it lets in
+    # on a full application; 1500 N s/m (assumed) keeps the hunting to 0.8 g
+    # and costs 2 ms of apply time.
+    net.add(RelayValve("relay", temperature=T, viscous=c["relay_viscous"]))
     line("line_rear_control", c["rear_control_length"], c["control_bore"], "flow-flow")
     net.connect("foot_valve.primary_delivery", "line_rear_control.a")
     net.connect("line_rear_control.b", "relay.control")

@@ -56,6 +56,7 @@ TRAILER_DEFAULTS = dict(
     gladhand_hose_bore=0.5 * INCH,   # SAE J1402 1/2 in
     chamber_hose_length=1.5,         # [m] (assumed)
     chamber_hose_bore=0.375 * INCH,  # SAE J1402 3/8 in
+    relay_viscous=1500.0,            # relay modulator piston damping [N s/m] (assumed, as the bobtail's relay)
 )
 
 DEFAULTS = dict(
@@ -91,7 +92,7 @@ def add_trailer(net: netsim.Network, control_node: str, supply_node: str, prefix
     net.connect(f"{P}supply_hose.b", f"{P}check.inlet")
     net.connect(f"{P}check.outlet", f"{P}tank.port")
     # control: gladhand -> hose -> relay modulator dome
-    net.add(TrailerRelayModulator(f"{P}relay_modulator", temperature=T))
+    net.add(TrailerRelayModulator(f"{P}relay_modulator", temperature=T, viscous=c["relay_viscous"]))
     line(f"{P}control_hose", c["gladhand_hose_length"], c["gladhand_hose_bore"], "flow-flow")
     net.connect(control_node, f"{P}control_hose.a")
     net.connect(f"{P}control_hose.b", f"{P}relay_modulator.control")

@@ -47,17 +47,19 @@ def available_layouts() -> list[str]:
     return sorted(m.name for m in pkgutil.iter_modules(layouts.__path__) if not m.name.startswith("_"))
 
 
+def _main_pressures(res) -> list[str]:
+    """The components' own pressures ``<component>.p`` that vary (tanks,
+    chambers, junctions), not line segments, valve cavities or fixed boundaries."""
+    return [n for n in res.names if n.endswith(".p") and res.units.get(n) == "Pa" and np.ptp(res[n]) > 0]
+
+
 def summarize(res, threshold_psig: float = 60.0) -> str:
     """Final pressures and the time each pressure first reaches ``threshold_psig``."""
     lines = [f"{res.network}: {len(res.time)} samples to t = {res.time[-1]:g} s "
              f"({res.stats.get('nfev', 0)} rhs calls, {res.stats.get('wall_time', 0.0) * 1e3:.1f} ms)"]
     lines.append(f"{'signal':<28}{'final [kPa]':>12}{'final [psig]':>14}{f't to {threshold_psig:g} psig [s]':>20}")
-    for name in res.names:
-        if res.units.get(name) != "Pa":
-            continue
+    for name in _main_pressures(res):
         y = res[name]
-        if np.ptp(y) == 0.0 and name not in res.state_names:
-            continue  # a fixed boundary
         level = threshold_psig * PSI + 101325.0
         t = res.crossing(name, level, "rising") if y[0] < level else float("nan")
         ts = "-" if math.isnan(t) else f"{t:.4f}"
@@ -104,8 +106,7 @@ def _cmd_run(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        names = [n for n in res.names if res.units.get(n) == "Pa" and np.ptp(res[n]) > 0]
-        res.plot(names, path=args.plot, title=f"{net.name}: {args.scenario or 'default'}")
+        res.plot(_main_pressures(res), path=args.plot, title=f"{net.name}: {args.scenario or 'default'}")
         print(f"wrote {args.plot}")
     return 0
 
