@@ -21,6 +21,8 @@ test: $(STAMP)  ## the test suite
 
 bench: $(STAMP)  ## benchmarks (print tables and JSON)
 	$(BIN)/python benchmarks/chain.py
+	cd benchmarks && ../$(BIN)/python chain_reference.py
+	$(BIN)/python benchmarks/bobtail.py
 
 clean:
 	rm -rf $(VENV) out
