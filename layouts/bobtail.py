@@ -129,11 +129,13 @@ def build(**overrides) -> netsim.Network:
 
     # rear: relay valve signalled by the foot valve's primary delivery
     # The relay piston's damping (O-rings, the dome's inlet restriction) is not
-    # published. With the component's 500 N s/m the relay hunts against the
-    # weakly damped 6 m control line (its quarter-wave mode near 14 Hz has a
-    # laminar damping ratio of about 1 %), venting 2.4 g of the 12.9 g it lets in
-    # on a full application; 1500 N s/m (assumed) keeps the hunting to 0.8 g
-    # and costs 2 ms of apply time.
+    # published. With the component's 500 N s/m the relay hunts (at about
+    # 8.5 Hz, the quarter-wave mode of the ~9 m air path tank -> supply line ->
+    # foot valve -> control line -> dome, whose laminar damping ratio is about
+    # 1 %), venting 2.4 g of the 12.9 g it lets in on a full application;
+    # 1500 N s/m (assumed) keeps the hunting to 0.8 g and costs 2 ms of apply
+    # time (on the coupled tractor-trailer it does not help the trailer's relay
+    # modulator: docs/layouts/tractor_trailer.md).
     net.add(RelayValve("relay", temperature=T, viscous=c["relay_viscous"]))
     line("line_rear_control", c["rear_control_length"], c["control_bore"], "flow-flow")
     net.connect("foot_valve.primary_delivery", "line_rear_control.a")
