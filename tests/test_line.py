@@ -19,6 +19,24 @@ L, D = 10.0, 0.01              # a 10 m line of 10 mm bore (3/8 in hose)
 P0, DP = 500e3, 50e3           # line at 500 kPa, step of 50 kPa (10 %: nearly linear acoustics)
 
 
+
+def _join_ends(net, ends):
+    """Join line ``ln`` between tanks ``t1`` and ``t2``: a flow end directly, a
+    volume end through a 20 mm^2 orifice."""
+    ka, kb = ends.split("-")
+    if ka == "flow":
+        net.connect("t1.port", "ln.a")
+    else:
+        net.add(Orifice("oa", area=20e-6))
+        net.connect("t1.port", "oa.a")
+        net.connect("oa.b", "ln.a")
+    if kb == "flow":
+        net.connect("t2.port", "ln.b")
+    else:
+        net.add(Orifice("ob", area=20e-6))
+        net.connect("ln.b", "ob.a")
+        net.connect("ob.b", "t2.port")
+
 def step_into_closed_line(ends="flow-flow", **kw):
     """Supply at P0 + DP opened at t = 0 onto end a of a line at P0; end b closed.
 
@@ -100,19 +118,7 @@ def _closed_system(ends, thermal):
     net.add(Reservoir("t1", volume=1e-3, pressure=800e3, thermal=thermal))
     net.add(Reservoir("t2", volume=0.5e-3, pressure=101325.0, thermal=thermal))
     net.add(Line("ln", length=5.0, bore=D, ends=ends, thermal=thermal, segments=12))
-    ka, kb = ends.split("-")
-    if ka == "flow":
-        net.connect("t1.port", "ln.a")
-    else:
-        net.add(Orifice("oa", area=20e-6))
-        net.connect("t1.port", "oa.a")
-        net.connect("oa.b", "ln.a")
-    if kb == "flow":
-        net.connect("t2.port", "ln.b")
-    else:
-        net.add(Orifice("ob", area=20e-6))
-        net.connect("ln.b", "ob.a")
-        net.connect("ob.b", "t2.port")
+    _join_ends(net, ends)
     return net
 
 
@@ -375,19 +381,7 @@ def test_declared_jacobian_pattern_covers_the_true_one(ends, model):
     net.add(Reservoir("t2", volume=1e-3, pressure=300e3, thermal="adiabatic"))
     kw = dict(segments=6) if model == "lumped" else dict(delay=0.01, delay_stages=2)
     net.add(Line("ln", length=5.0, bore=D, ends=ends, model=model, pressure=400e3, **kw))
-    ka, kb = ends.split("-")
-    if ka == "flow":
-        net.connect("t1.port", "ln.a")
-    else:
-        net.add(Orifice("oa", area=20e-6))
-        net.connect("t1.port", "oa.a")
-        net.connect("oa.b", "ln.a")
-    if kb == "flow":
-        net.connect("t2.port", "ln.b")
-    else:
-        net.add(Orifice("ob", area=20e-6))
-        net.connect("ln.b", "ob.a")
-        net.connect("ob.b", "t2.port")
+    _join_ends(net, ends)
     asm = net.assemble()
     rng = np.random.default_rng(1)
     x = asm.x0.copy()
