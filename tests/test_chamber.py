@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import netsim
-from components import Atmosphere, BrakeChamber, Orifice, Supply
+from components import BrakeChamber, Orifice, Supply
 from netsim.units import psig
 
 

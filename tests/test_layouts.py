@@ -3,13 +3,11 @@
 Runs are module-scoped fixtures: each full-vehicle simulation is done once.
 """
 
-import math
 
 import numpy as np
 import pytest
 
 import netsim
-from components import BrakeChamber
 from layouts import bobtail, trailer, tractor_trailer
 from netsim.standards import ecer13, fmvss121
 from netsim.units import PSI, psig, to_psig

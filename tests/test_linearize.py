@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import netsim
-from components import Atmosphere, BrakeChamber, Orifice, Reservoir, Supply
+from components import Atmosphere, Orifice, Reservoir, Supply
 from netsim import analysis
 from netsim.gas import B_LAM_DEFAULT, R_AIR, flow_function
 from netsim.signals import Step

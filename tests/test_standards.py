@@ -1,9 +1,7 @@
 """FMVSS 121 and ECE R13 timing checks on the seed rig (layouts with foot
 valves are tested in their own files)."""
 
-import math
 
-import numpy as np
 import pytest
 
 import netsim

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import netsim
-from components import Atmosphere, BrakeChamber, Modulator, Orifice, Reservoir, Supply
+from components import Atmosphere, BrakeChamber, Modulator, Orifice, Reservoir
 from netsim import InputError, NetworkError, ParameterError, SolverError
 from netsim.signals import Schedule, Step
 
