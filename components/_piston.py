@@ -31,6 +31,7 @@ __all__ = [
     "cavity_temperature",
     "cavity_rates",
     "first_order_lag",
+    "solenoid_targets",
     "seat_mode",
     "MODE_LIFT",
     "seat_flow",
@@ -181,6 +182,18 @@ def seat_mode(lift_inlet, lift_exhaust):
     open, 0 lapped (both shut). A seat counts as open above ``MODE_LIFT`` = 1 um,
     since a regulating valve approaches its closing edge asymptotically."""
     return np.where(lift_inlet > MODE_LIFT, 1.0, np.where(lift_exhaust > MODE_LIFT, -1.0, 0.0))
+
+
+def solenoid_targets(hold, exhaust, exhaust_without_hold):
+    """Target openings (supply or hold path, exhaust or vent path) of a
+    normally open hold valve and a normally closed exhaust valve, from the
+    solenoid inputs in {0, 1}; ``exhaust_without_hold`` is ``"blow_through"``
+    (the valves act independently) or ``"exhaust"`` (exhaust alone closes the
+    hold valve too)."""
+    h = hold > 0.5
+    e = exhaust > 0.5
+    closed = h | e if exhaust_without_hold == "exhaust" else h
+    return np.where(closed, 0.0, 1.0), np.where(e, 1.0, 0.0)
 
 
 def first_order_lag(state, target, tau):

@@ -11,6 +11,8 @@ from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, par
 from netsim.gas import R_AIR, isentropic_temperature, volume_pressure_rate
 from netsim.units import INCH, PSI
 
+from ._piston import karnopp_friction, stop_force
+
 Thermal = Literal["isothermal", "isentropic", "adiabatic"]
 
 
@@ -177,14 +179,9 @@ class BrakeChamber(Component):
         # stop, never pull it back in (no "sticky" stop on release)
         F = _static_force(q.area * (p - q.p_atm), pos, q.spring_preload, q.spring_rate,
                           q.load_stiffness, q.contact_stroke, q.stroke, 0.0)
-        low = np.maximum(-q.stop_stiffness * pos - q.stop_damping * vel, 0.0) * (pos < 0.0)
-        high = np.minimum(-q.stop_stiffness * (pos - q.stroke) - q.stop_damping * vel, 0.0) * (pos > q.stroke)
-        F = F + low + high - q.viscous * vel
+        F = F + stop_force(pos, vel, 0.0, q.stroke, q.stop_stiffness, q.stop_damping) - q.viscous * vel
         # Karnopp stick-slip: inside the band friction holds the piston if it can
-        need = F + q.mass * vel / q.stick_time
-        f_stick = np.clip(need, -q.coulomb, q.coulomb)
-        f_slip = q.coulomb * np.sign(vel)
-        fric = np.where(np.abs(vel) < q.stick_velocity, f_stick, f_slip)
+        fric = karnopp_friction(F, vel, q.mass, q.coulomb, q.stick_velocity, q.stick_time)
         d["x"] = vel
         d["v"] = (F - fric) / q.mass
         return d

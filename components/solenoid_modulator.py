@@ -9,7 +9,7 @@ import numpy as np
 from netsim import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
 from netsim.gas import B_LAM_DEFAULT, R_CRIT
 
-from ._piston import first_order_lag, seat_flow
+from ._piston import first_order_lag, seat_flow, solenoid_targets
 
 __all__ = ["SolenoidModulator", "SolenoidModulatorParams"]
 
@@ -125,10 +125,7 @@ class SolenoidModulator(Component):
 
     @classmethod
     def _targets(cls, g, u):
-        hold = u["hold"] > 0.5
-        exh = u["exhaust"] > 0.5
-        closed = hold | exh if g.opt.exhaust_without_hold == "exhaust" else hold
-        return np.where(closed, 0.0, 1.0), np.where(exh, 1.0, 0.0)
+        return solenoid_targets(u["hold"], u["exhaust"], g.opt.exhaust_without_hold)
 
     @classmethod
     def port_flows(cls, g, x, u, P, T):

@@ -7,7 +7,7 @@ import numpy as np
 from netsim import InputSpec, StateSpec, VariableSpec, param
 from netsim.units import PSI
 
-from ._piston import first_order_lag, seat_flow
+from ._piston import first_order_lag, seat_flow, solenoid_targets
 from .relay_valve import RelayValve, RelayValveParams
 from .solenoid_modulator import ExhaustAlone
 
@@ -216,10 +216,7 @@ class TrailerRelayModulator(RelayValve):
 
     @classmethod
     def _targets(cls, g, u):
-        hold = u["hold"] > 0.5
-        exh = u["exhaust"] > 0.5
-        closed = hold | exh if g.opt.exhaust_without_hold == "exhaust" else hold
-        return np.where(closed, 0.0, 1.0), np.where(exh, 1.0, 0.0)
+        return solenoid_targets(u["hold"], u["exhaust"], g.opt.exhaust_without_hold)
 
     @classmethod
     def derivatives(cls, g, x, u, P, T, m, H):
