@@ -80,6 +80,22 @@ def karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time):
     return np.where(np.abs(v) < stick_velocity, f_stick, f_slip)
 
 
+def branch_friction(branch, coulomb):
+    """Coulomb friction [N] of a piston sliding on a linearization branch.
+
+    On the ``"apply"`` branch the piston slides in ``+x`` (towards a larger
+    delivery), on ``"release"`` in ``-x``; the kinetic friction is then the
+    constant ``+coulomb`` or ``-coulomb`` (subtracted from the applied force as
+    :func:`karnopp_friction`'s result). Being constant it adds nothing to the
+    Jacobian, but it puts the branch's equilibrium on the sliding balance (the
+    edge of the stick band), which is where a slow application leaves the piston.
+
+    >>> branch_friction("apply", 8.0), branch_friction("release", 8.0)
+    (8.0, -8.0)
+    """
+    return coulomb if branch == "apply" else -coulomb
+
+
 def stop_force(x, v, lo, hi, stiffness, damping):
     """Penalty force of the hard stops at ``lo`` and ``hi`` [N].
 

@@ -213,6 +213,10 @@ class FootValve(Component):
     """
 
     Params = FootValveParams
+    branches = {
+        "apply": "both inlets metering through the crack point (inlet lifts continued linearly), exhausts shut",
+        "release": "both exhausts metering through closure (exhaust lifts continued linearly), inlets shut",
+    }
     ports = (
         PortSpec("primary_supply", "flow", "from the primary (rear circuit) tank"),
         PortSpec("primary_delivery", "volume", "primary delivery cavity (rear circuit)"),
@@ -303,15 +307,27 @@ class FootValve(Component):
         g1 = x["p_primary"] - q.p_atm
         g2 = x["p_secondary"] - q.p_atm
         f1 = _primary_free(q, u["pedal"] * q.plunger_stroke, g1)
-        h1 = np.clip(-f1 / q.k1, 0.0, q.exhaust_lift)
-        y1_free = np.maximum((f1 - q.valve_preload) / (q.k1 + q.valve_rate), 0.0)
-        y1 = np.minimum(y1_free, q.piston_gap)
+        apply, release = g.branch == "apply", g.branch == "release"
+        zero = 0.0 * f1
+        h1 = zero if apply else -f1 / q.k1 if release else np.clip(-f1 / q.k1, 0.0, q.exhaust_lift)
+        y1_lin = (f1 - q.valve_preload) / (q.k1 + q.valve_rate)
+        y1_free = y1_lin if apply else zero if release else np.maximum(y1_lin, 0.0)
+        y1 = y1_free if g.branch else np.minimum(y1_free, q.piston_gap)
         push = (q.k1 + q.valve_rate) * (y1_free - y1)
         f2 = (q.relay_area * g1 + push - q.secondary_area * g2 - q.secondary_preload
               - q.secondary_spring_rate * q.exhaust_lift)
-        h2 = np.clip(-f2 / q.secondary_spring_rate, 0.0, q.exhaust_lift)
-        y2 = np.maximum((f2 - q.valve_preload) / (q.secondary_spring_rate + q.valve_rate), 0.0)
+        h2 = (zero if apply else -f2 / q.secondary_spring_rate if release
+              else np.clip(-f2 / q.secondary_spring_rate, 0.0, q.exhaust_lift))
+        y2_lin = (f2 - q.valve_preload) / (q.secondary_spring_rate + q.valve_rate)
+        y2 = y2_lin if apply else zero if release else np.maximum(y2_lin, 0.0)
         cd = q.cd
+        if g.branch:  # seat areas continue linearly through closure
+            area = lambda lift, d: cd * np.pi * d * lift  # noqa: E731
+            return {
+                "f1": f1, "push": push, "y1": y1, "h1": h1, "y2": y2, "h2": h2,
+                "a_in1": area(y1, q.inlet_seat_diameter), "a_ex1": area(h1, q.exhaust_seat_diameter),
+                "a_in2": area(y2, q.inlet_seat_diameter), "a_ex2": area(h2, q.exhaust_seat_diameter),
+            }
         return {
             "f1": f1, "push": push, "y1": y1, "h1": h1, "y2": y2, "h2": h2,
             "a_in1": cd * seat_area(y1, q.inlet_seat_diameter, q.inlet_port_area),

@@ -8,8 +8,8 @@ from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, par
 from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
-from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, karnopp_friction,
-                      poppet_contact, seat_area, seat_flow, seat_mode, stop_force)
+from ._piston import (Thermal, branch_friction, cavity_rates, cavity_state_specs, cavity_temperature,
+                      karnopp_friction, poppet_contact, seat_area, seat_flow, seat_mode, stop_force)
 
 __all__ = ["RelayValve", "RelayValveParams"]
 
@@ -253,6 +253,11 @@ class RelayValve(Component):
         VariableSpec("T_delivery", "K", "delivery cavity gas temperature"),
     )
 
+    branches = {
+        "apply": "inlet metering through the crack point (poppet contact and inlet lift continued linearly, "
+                 "exhaust shut), piston sliding (Coulomb friction constant)",
+        "release": "exhaust metering through closure (exhaust lift continued linearly, inlet shut), piston sliding",
+    }
     # name of the state holding the pressure above the piston
     _dome = "control"
 
@@ -324,6 +329,19 @@ class RelayValve(Component):
         """Poppet force, lifts and effective areas from the piston position."""
         q = g.p
         delta = x["x"] - q.exhaust_lift
+        if g.branch == "apply":
+            # poppet on the exhaust seat and metering: the contact and the inlet
+            # lift continue linearly through the crack point, exhaust frozen shut
+            lift_in = (q.seat_stiffness * delta - q.valve_preload) / (q.seat_stiffness + q.valve_rate)
+            f_pop = q.seat_stiffness * (delta - lift_in)
+            lift_ex = 0.0 * delta
+            a_in = q.cd * np.pi * q.inlet_seat_diameter * lift_in
+            return f_pop, lift_in, lift_ex, a_in, 0.0 * delta
+        if g.branch == "release":
+            # poppet off the piston, exhaust metering (linear through closure), inlet frozen shut
+            lift_ex = -delta
+            a_ex = q.cd * np.pi * q.exhaust_seat_diameter * lift_ex
+            return 0.0 * delta, 0.0 * delta, lift_ex, 0.0 * delta, a_ex
         f_pop, lift_in = poppet_contact(delta, q.seat_stiffness, q.valve_preload, q.valve_rate)
         lift_ex = np.maximum(-delta, 0.0)
         a_in = q.cd * seat_area(lift_in, q.inlet_seat_diameter, q.inlet_port_area)
@@ -348,7 +366,10 @@ class RelayValve(Component):
         f_pop = seats[0]
         F = (q.piston_area * (p_dome - x["p_delivery"]) - q.spring_preload - q.spring_rate * pos - f_pop
              - q.viscous * vel + stop_force(pos, vel, 0.0, q.stroke, q.stop_stiffness, q.stop_damping))
-        fric = karnopp_friction(F, vel, q.piston_mass, q.coulomb, q.stick_velocity, q.stick_time)
+        if g.branch:  # sliding: the Coulomb force is constant, so it drops out of the Jacobian
+            fric = branch_friction(g.branch, q.coulomb)
+        else:
+            fric = karnopp_friction(F, vel, q.piston_mass, q.coulomb, q.stick_velocity, q.stick_time)
         return vel, (F - fric) / q.piston_mass
 
     @classmethod

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["bode", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth"]
+__all__ = ["bode", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth", "dc_gain"]
 
 
 def _save(fig, path):
@@ -99,12 +99,78 @@ def dominant_poles(lin, n=None):
     return p if n is None else p[:n]
 
 
+def dc_gain(lin, tol: float = 1e-9) -> np.ndarray:
+    """Steady-state gain ``dy/du`` of a linear model, shape ``(outputs, inputs)``.
+
+    Unlike ``control.dcgain`` (``D - C A^-1 B``), this also works when ``A``
+    is singular because of modes the inputs cannot excite: a piston held by
+    static friction can rest anywhere, so its position is an integrator with
+    no input (``dx/dt = v``, ``dv/dt = -v/tau``). The steady state solves
+    ``A dx = -B du`` in the least-squares sense on states scaled by
+    ``lin.state_scale``; the answer is unique if the outputs do not see the
+    null space of ``A``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The gains; ``inf`` (with a ``RuntimeWarning``) where an input drives an
+        integrator or an output sees a free steady-state direction.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> sys = ct.ss([[0.0, 0.0], [0.0, -2.0]], [[0.0], [1.0]], [[0.0, 3.0]], [[0.0]])
+    >>> dc_gain(sys)            # control.dcgain(sys) would be nan or inf
+    array([[1.5]])
+    """
+    import warnings
+
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (lin.A, lin.B, lin.C, lin.D))
+    n = A.shape[0]
+    S = np.asarray(getattr(lin, "state_scale", np.ones(n)), dtype=float)
+    Az, Bz, Cz = A * S[None, :] / S[:, None], B / S[:, None], C * S[None, :]
+    U, sv, Vt = np.linalg.svd(Az)
+    big = sv > tol * (sv[0] if sv.size else 0.0)
+    null = Vt[~big].T                                     # free steady-state directions
+    z = -(Vt[big].T @ ((U[:, big].T @ Bz) / sv[big, None]))
+    out = Cz @ z + D
+    resid = np.linalg.norm(Az @ z + Bz, axis=0) / np.maximum(np.linalg.norm(Bz, axis=0), 1e-300)
+    seen = np.linalg.norm(Cz @ null, axis=1) if null.size else np.zeros(C.shape[0])
+    bad_in = resid > 1e-6
+    bad_out = seen > 1e-6 * np.maximum(np.linalg.norm(Cz, axis=1), 1e-300)
+    if bad_in.any() or bad_out.any():
+        warnings.warn("dc_gain: an input drives an integrator or an output sees a free steady state; "
+                      "those gains are inf", RuntimeWarning, stacklevel=2)
+        out[:, bad_in] = np.inf
+        out[bad_out, :] = np.inf
+    return out
+
+
 def bandwidth(lin, drop_db=-3.0):
-    """Frequency [rad/s] where the gain first falls ``drop_db`` below its DC
-    value (python-control ``bandwidth``); inf if it never does."""
+    """Frequency [rad/s] where the gain of a SISO model first falls ``drop_db``
+    below its DC value (:func:`dc_gain`); inf if it never does within 1e6 rad/s."""
     import control
 
-    return float(control.bandwidth(lin, dbdrop=drop_db))
+    g0 = abs(float(dc_gain(lin)[0, 0]))
+    if not np.isfinite(g0) or g0 == 0.0:
+        raise ValueError("no bandwidth: the DC gain is zero or infinite")
+    target = g0 * 10.0 ** (drop_db / 20.0)
+    w = np.logspace(-3, 6, 2000)
+    mag = np.abs(np.asarray(control.frequency_response(lin, w).complex).reshape(-1))
+    below = np.nonzero(mag < target)[0]
+    if below.size == 0:
+        return float("inf")
+    k = int(below[0])
+    if k == 0:
+        return float(w[0])
+    lo, hi = np.log(w[k - 1]), np.log(w[k])
+    for _ in range(50):
+        mid = 0.5 * (lo + hi)
+        if abs(complex(lin(1j * np.exp(mid)))) < target:
+            hi = mid
+        else:
+            lo = mid
+    return float(np.exp(0.5 * (lo + hi)))
 
 
 @dataclass

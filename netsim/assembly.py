@@ -22,6 +22,8 @@ banded patterns.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -246,6 +248,19 @@ class Assembly:
         S = sp.csc_matrix((np.ones(r.size), (r, k)), shape=(n, n))
         S.data[:] = 1.0
         return S
+
+    @contextmanager
+    def branch(self, label: str | None):
+        """Evaluate the kernels on a linearization branch inside the block: ``g.branch = label``
+        for every group whose component type declares ``label`` in its ``branches``."""
+        old = [g.branch for g in self.groups]
+        for g in self.groups:
+            g.branch = label if label in g.cls.branches else None
+        try:
+            yield self
+        finally:
+            for g, b in zip(self.groups, old):
+                g.branch = b
 
     def _u(self, g: Group, u: np.ndarray) -> dict:
         # each input's slots are contiguous (assigned component by component): views, no copies

@@ -176,7 +176,7 @@ def _cmd_bode(args) -> int:
         lin = net.linearize([u], [args.output], at=op)
     for w in caught:
         print(f"warning: {w.message}")
-    dc = float(np.real(np.squeeze(control.dcgain(lin))))
+    dc = float(analysis.dc_gain(lin)[0, 0])
     print(f"{net.name}: {u} -> {args.output} at {', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'defaults'}")
     print(f"operating point residual {op.residual:.3g} 1/s; {args.output} = {op[args.output]:.6g}")
     print(f"DC gain {dc:.6g}")

@@ -159,6 +159,11 @@ class Component:
     variables: ClassVar[tuple[VariableSpec, ...]] = ()
     #: Roles that tools look for (``Network.find(tag=...)``), e.g. ``"brake_chamber"``.
     tags: ClassVar[frozenset[str]] = frozenset()
+    #: Linearization branches the kernels implement (``{label: what is frozen}``):
+    #: with ``network.linearize(..., branch=label)`` every group's ``g.branch``
+    #: is ``label`` and the kernels replace their non-smooth terms (seats, dead
+    #: bands, stick friction) by the smooth continuation of that branch.
+    branches: ClassVar[dict[str, str]] = {}
 
     def __init__(self, name: str, **params: Any):
         self.name = _check_name(name, type(self).__name__)
@@ -347,6 +352,8 @@ class Group:
     offset: int = 0
     p: _Namespace = field(default=None)  # type: ignore[assignment]
     opt: _Namespace = field(default=None)  # type: ignore[assignment]
+    #: the linearization branch in force (None: the full non-smooth model)
+    branch: str | None = None
     # filled by the assembly
     port_nodes: dict[str, np.ndarray] = field(default_factory=dict)
     input_index: dict[str, np.ndarray] = field(default_factory=dict)

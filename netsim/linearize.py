@@ -31,6 +31,9 @@ from .signals import Signal
 __all__ = ["OperatingPoint", "LinearizationWarning", "control_name", "operating_point", "linearize", "to_control"]
 
 
+_FROM_AT = object()  # linearize(branch=...) default: the operating point's branch
+
+
 class LinearizationWarning(UserWarning):
     """A linear model that may not mean what it seems."""
 
@@ -69,6 +72,7 @@ class OperatingPoint:
         self.worst = asm.state_names[int(np.argmax(scaled))] if scaled.size else None
         self.converged = bool(converged)
         self.message = message
+        self.branch = None  # the linearization branch it was solved on (operating_point(branch=...))
         self._values = {n: float(v) for n, v in zip(asm.state_names, self.x)}
         self._values.update({n: float(v) for n, v in zip(asm.input_names, self.u)})
         self._values.update({n: float(v) for n, v in outs.items()})
@@ -135,7 +139,7 @@ def _initial_vector(asm, initial):
 
 
 def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: bool = True,
-                    tol: float = 1e-10, max_time: float = 1e4) -> OperatingPoint:
+                    tol: float = 1e-10, max_time: float = 1e4, branch: str | None = None) -> OperatingPoint:
     """The steady state of ``network`` for constant inputs, or the residual of a given state.
 
     Parameters
@@ -153,6 +157,15 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
         Tolerance on the scaled residual ``max |dx/dt| / scale`` [1/s].
     max_time : float
         Longest pseudo-time of the continuation [s].
+    branch : str, optional
+        Solve the equilibrium of a linearization branch's smooth model (see
+        :func:`linearize`) instead of the full model's. On the brake valves'
+        ``"apply"`` branch that is the point a slow application ends at:
+        every valve exactly at its crack point, every piston at the sliding
+        balance (the edge of its stick band). The reported residual is the
+        full model's, so ``op.is_equilibrium()`` says whether the point is an
+        equilibrium of the real model too; ``op.branch`` remembers the branch
+        and :func:`linearize` uses it by default.
 
     Returns
     -------
@@ -167,13 +180,41 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
     and Newton is tried again. The result carries its residual, so a point that
     is not an equilibrium is never mistaken for one.
     """
-    from scipy.optimize import root
-
     asm = network.assemble()
     u = _input_vector(asm, inputs, t)
     x0 = _initial_vector(asm, initial)
+    if branch is not None:
+        _branch_components(network, branch)
     if not solve or asm.n_states == 0:
-        return OperatingPoint(network, x0, u, converged=True, message="given, not solved" if not solve else "")
+        op = OperatingPoint(network, x0, u, converged=True, message="given, not solved" if not solve else "")
+        op.branch = branch
+        return op
+    with asm.branch(branch):
+        x, r, msg = _solve(network, asm, inputs, u, x0, tol, max_time)
+    converged = r <= tol
+    op = OperatingPoint(network, x, u, converged=converged,
+                        message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")
+    op.branch = branch
+    return op
+
+
+def _branch_components(network, branch):
+    """``{component: what it freezes}`` on ``branch``; an error if no component has it."""
+    frozen, known = {}, set()
+    for c in network.components.values():
+        known |= set(type(c).branches)
+        if branch in type(c).branches:
+            frozen[c.name] = type(c).branches[branch]
+    if not frozen:
+        raise InputError(f"no component of network {network.name!r} has the linearization branch {branch!r}"
+                         + (f"; branches: {sorted(known)}" if known else " (none declares branches)"))
+    return frozen
+
+
+def _solve(network, asm, inputs, u, x0, tol, max_time):
+    """Newton (MINPACK hybr) on the scaled residual, with pseudo-transient continuation."""
+    from scipy.optimize import root
+
     scale = asm.state_scale
 
     def resid(z):
@@ -185,6 +226,14 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
         sol = root(resid, x / scale, method="hybr", options={"xtol": 1e-13, "maxfev": 200 * (asm.n_states + 1)})
         xs = sol.x * scale
         r = float(np.max(np.abs(resid(sol.x))))
+        if r > tol:
+            # Levenberg-Marquardt copes with a singular Jacobian (a continuum of equilibria: a
+            # piston held by static friction rests anywhere), where Powell's dogleg stalls
+            lm = root(resid, x / scale, method="lm",
+                      options={"xtol": 1e-14, "ftol": 1e-14, "maxiter": 100 * (asm.n_states + 1)})
+            r_lm = float(np.max(np.abs(resid(lm.x))))
+            if r_lm < r:
+                xs, r, sol = lm.x * scale, r_lm, lm
         return xs, r, sol.message
 
     x, r, msg = newton(x0)
@@ -204,9 +253,7 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
             if r > tol and float(np.max(np.abs(resid(xt / scale)))) < r:
                 x, r = xt, float(np.max(np.abs(resid(xt / scale))))
             horizon *= 10.0
-    converged = r <= tol
-    return OperatingPoint(network, x, u, converged=converged,
-                          message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")
+    return x, r, msg
 
 
 def _names_check(asm, names, what, allowed):
@@ -218,7 +265,7 @@ def _names_check(asm, names, what, allowed):
 
 
 def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_tol: float = 1e-2,
-              name: str | None = None):
+              name: str | None = None, branch=_FROM_AT):
     """Linear state-space model ``dx = A dx + B du``, ``dy = C dx + D du`` around ``at``.
 
     Parameters
@@ -237,13 +284,35 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
         reported as crossing a non-smooth point.
     name : str, optional
         Name of the returned system (default: the network's).
+    branch : str or None, optional
+        Linearize one branch of the non-smooth model instead of the model
+        itself (default: the branch ``at`` was solved on, if any; ``None``:
+        the full model): every component that declares ``branch`` in its
+        ``branches`` replaces its non-smooth terms by their smooth
+        continuation on that side (for the brake valves: ``"apply"``, the
+        inlets metering and the pistons sliding; ``"release"``, the exhausts
+        metering). Use it at a point that lies on the branch's edge, for
+        example the end of a slow application: there the one-sided model is
+        exact to first order for motions along the branch, while the full
+        model has no small-signal gain inside its dead bands.
 
     Returns
     -------
     control.StateSpace
         With states, inputs and outputs named as in :func:`control_name`;
-        ``sys.operating_point`` is ``at`` and ``sys.netsim_warnings`` lists the
-        warnings issued.
+        ``sys.operating_point`` is ``at``, ``sys.netsim_warnings`` lists the
+        warnings issued and ``sys.frozen`` maps each component on the
+        ``branch`` to what its branch freezes.
+
+    Notes
+    -----
+    Non-smooth terms are handled as follows. Without ``branch``, central
+    differences average the two one-sided slopes at a kink and a
+    :class:`LinearizationWarning` names the state; inputs with no effect (a
+    lapped valve inside its dead band, a piston held by static friction) are
+    reported as meaningless. With ``branch``, the components listed in
+    ``sys.frozen`` are linearized on that branch; components without it (for
+    example a check valve) keep their full model.
     """
     import control
 
@@ -261,6 +330,9 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
         raise InputError(f"linearize: at= must be an OperatingPoint (network.operating_point(...)), not {type(at).__name__}")
     if at.network is not network:
         raise InputError("linearize: the operating point belongs to another network")
+    if branch is _FROM_AT:
+        branch = getattr(at, "branch", None)
+    frozen = _branch_components(network, branch) if branch is not None else {}
     x, u = at.x, at.u
     n, m = asm.n_states, len(inputs)
     hx = rel_step * np.maximum(np.abs(x), asm.state_scale)
@@ -286,7 +358,7 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
     for k, i in enumerate(uidx):
         U[1 + 2 * n + k, i] += hu[k] * fwd_u[k]
         U[1 + 2 * n + m + k, i] -= hu[k] * bwd_u[k]
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), asm.branch(branch):
         F, outs = asm.evaluate(X, U, want_outputs=True)
     state_pos = asm.state_index
     Y = np.empty((N, len(outputs)))
@@ -339,6 +411,8 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
                      name=name or network.name)
     sys.operating_point = at
     sys.netsim_warnings = msgs
+    sys.branch = branch
+    sys.frozen = frozen
     sys.state_scale = asm.state_scale.copy()  # nominal magnitudes, used by analysis.reduce to scale
     return sys
 

@@ -199,13 +199,14 @@ class Network:
         return self.assemble().input_names
 
     # ------------------------------------------------------- linear analysis
-    def operating_point(self, inputs=None, initial=None, t: float = 0.0, solve: bool = True, tol: float = 1e-10):
+    def operating_point(self, inputs=None, initial=None, t: float = 0.0, solve: bool = True, tol: float = 1e-10,
+                        branch: str | None = None):
         """The steady state for constant ``inputs`` (solved, with its residual), or
         with ``solve=False`` the residual of the state ``initial``; see
         :func:`netsim.linearize.operating_point`."""
         from .linearize import operating_point
 
-        return operating_point(self, inputs=inputs, initial=initial, t=t, solve=solve, tol=tol)
+        return operating_point(self, inputs=inputs, initial=initial, t=t, solve=solve, tol=tol, branch=branch)
 
     def linearize(self, inputs, outputs, at=None, **kw):
         """A ``control.StateSpace`` around the operating point ``at``; see
