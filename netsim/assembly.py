@@ -88,13 +88,16 @@ class Assembly:
         self.state_index = {n: i for i, n in enumerate(names)}
 
         # --- pressure nodes: one per volume port
+        # numbered group by group, port by port: a group's nodes at one port are
+        # a contiguous slice of the node arrays (views, no fancy indexing)
         node_of: dict[str, int] = {}
         self.node_names: list[str] = []
-        for c in comps:
-            for spec in c.port_specs():
+        for g in self.groups:
+            for spec in g.port_specs:
                 if spec.kind == "volume":
-                    node_of[f"{c.name}.{spec.name}"] = len(self.node_names)
-                    self.node_names.append(f"{c.name}.{spec.name}")
+                    for c in g.components:
+                        node_of[f"{c.name}.{spec.name}"] = len(self.node_names)
+                        self.node_names.append(f"{c.name}.{spec.name}")
         for c in comps:
             for spec in c.port_specs():
                 if spec.kind == "flow":
@@ -156,7 +159,38 @@ class Assembly:
                     self.variable_units.append(v.unit)
 
         self.jac_sparsity = self._sparsity()
+        self._plan = self._make_plan()
         self.nfev = 0
+
+    def _make_plan(self):
+        """Everything :meth:`evaluate` needs per group, as slices and index
+        arrays computed once: the right-hand side then creates no index
+        objects, and every gather except one per node quantity is a view."""
+        gather, pos = [], 0
+        plan = []
+        flow_pos = self._flow_pos
+        for g in self.groups:
+            n, o = g.n, g.offset
+            states = tuple((s, slice(o + k * n, o + (k + 1) * n)) for k, s in enumerate(g.state_names))
+            inputs = tuple(g.input_slices.items())
+            ports, vol, flows, net = [], [], [], []
+            fp = flow_pos.get(id(g), {})
+            for spec in g.port_specs:
+                idx = g.port_nodes[spec.name]
+                ports.append((spec.name, slice(pos, pos + n)))
+                gather.append(idx)
+                pos += n
+                if spec.kind == "volume":
+                    lo = int(idx[0])
+                    assert np.array_equal(idx, np.arange(lo, lo + n))
+                    vol.append((spec.name, slice(lo, lo + n)))
+                    net.append((spec.name, slice(lo, lo + n), False))
+                else:
+                    flows.append((spec.name, fp[spec.name]))
+                    net.append((spec.name, fp[spec.name], True))
+            plan.append((g, g.cls, states, inputs, tuple(ports), tuple(vol), tuple(flows), tuple(net)))
+        self._gather = np.concatenate(gather) if gather else np.zeros(0, dtype=np.intp)
+        return plan
 
     # ------------------------------------------------------------------
     def _sparsity(self) -> sp.csc_matrix:
@@ -260,29 +294,29 @@ class Assembly:
         lead = x.shape[:-1]
         Pn = np.empty(lead + (self.n_nodes,))
         Tn = np.empty(lead + (self.n_nodes,))
-        xs, us = {}, {}
-        for g in self.groups:
-            xs[id(g)] = g.unpack(x)
-            us[id(g)] = self._u(g, u)
-        for g in self._volume_groups:
-            P, T = g.cls.node_state(g, xs[id(g)], us[id(g)])
-            for port, val in P.items():
-                Pn[..., g.port_nodes[port]] = val
-                Tn[..., g.port_nodes[port]] = T[port]
+        plan = self._plan
+        xs = [{s: x[..., sl] for s, sl in rec[2]} for rec in plan]
+        us = [{s: u[..., sl] for s, sl in rec[3]} for rec in plan]
+        for i, (g, cls, _, _, _, vol, _, _) in enumerate(plan):
+            if vol:
+                P, T = cls.node_state(g, xs[i], us[i])
+                for port, sl in vol:
+                    Pn[..., sl] = P[port]
+                    Tn[..., sl] = T[port]
+        # every port's node state in one gather; per group and port a view
+        Pg = Pn[..., self._gather]
+        Tg = Tn[..., self._gather]
+        PT = [({k: Pg[..., sl] for k, sl in rec[4]}, {k: Tg[..., sl] for k, sl in rec[4]}) for rec in plan]
         # flows into flow elements
         mflow = np.empty(lead + (self.n_flow_ports,))
         hflow = np.empty(lead + (self.n_flow_ports,))
-        port_PT = {}
-        for g in self.groups:
-            PT = ({k: Pn[..., idx] for k, idx in g.port_nodes.items()},
-                  {k: Tn[..., idx] for k, idx in g.port_nodes.items()})
-            port_PT[id(g)] = PT
-        for g, sl in self._flow_slices:
-            P, T = port_PT[id(g)]
-            m, H = g.cls.port_flows(g, xs[id(g)], us[id(g)], P, T)
-            for port, s in sl:
-                mflow[..., s] = m[port]
-                hflow[..., s] = H[port]
+        for i, (g, cls, _, _, _, _, flows, _) in enumerate(plan):
+            if flows:
+                P, T = PT[i]
+                m, H = cls.port_flows(g, xs[i], us[i], P, T)
+                for port, sl in flows:
+                    mflow[..., sl] = m[port]
+                    hflow[..., sl] = H[port]
         # net inflow into each node = minus the flow into the flow elements
         if x.ndim == 1:
             mn = -np.bincount(self._flow_nodes, weights=mflow, minlength=self.n_nodes)
@@ -290,35 +324,26 @@ class Assembly:
         else:
             mn = -(self._flow_matrix @ mflow.T).T
             hn = -(self._flow_matrix @ hflow.T).T
-        dx = np.empty_like(x, dtype=float)
+        dx = np.empty(x.shape)
         outputs = {} if want_outputs else None
-        flow_pos = self._flow_pos
-        for g in self.groups:
-            if not g.state_names and not want_outputs:
+        for i, (g, cls, states, _, _, _, _, net) in enumerate(plan):
+            if not states and not want_outputs:
                 continue
-            P, T = port_PT[id(g)]
-            m, H = {}, {}
-            fp = flow_pos.get(id(g), {})
-            for spec in g.port_specs:
-                if spec.kind == "flow":
-                    m[spec.name] = mflow[..., fp[spec.name]]
-                    H[spec.name] = hflow[..., fp[spec.name]]
-                else:
-                    m[spec.name] = mn[..., g.port_nodes[spec.name]]
-                    H[spec.name] = hn[..., g.port_nodes[spec.name]]
-            if g.state_names:
-                d = g.cls.derivatives(g, xs[id(g)], us[id(g)], P, T, m, H)
-                n, o = g.n, g.offset
-                for k, s in enumerate(g.state_names):
-                    dx[..., o + k * n : o + (k + 1) * n] = d[s]
+            P, T = PT[i]
+            m = {k: (mflow if is_flow else mn)[..., sl] for k, sl, is_flow in net}
+            H = {k: (hflow if is_flow else hn)[..., sl] for k, sl, is_flow in net}
+            if states:
+                d = cls.derivatives(g, xs[i], us[i], P, T, m, H)
+                for s, sl in states:
+                    dx[..., sl] = d[s]
             if want_outputs:
-                vals = g.cls.outputs(g, xs[id(g)], us[id(g)], P, T, m, H)
+                vals = cls.outputs(g, xs[i], us[i], P, T, m, H)
                 for vname, arr in vals.items():
                     arr = np.broadcast_to(arr, lead + (g.n,))
-                    for i, c in enumerate(g.components):
+                    for j, c in enumerate(g.components):
                         full = f"{c.name}.{vname}"
                         if full not in self.state_index:
-                            outputs[full] = np.array(arr[..., i])
+                            outputs[full] = np.array(arr[..., j])
         return (dx, outputs) if want_outputs else dx
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
