@@ -21,11 +21,16 @@ import numpy as np
 from netsim import StateSpec
 from netsim.gas import R_AIR, isentropic_temperature, orifice_flow, volume_pressure_rate
 
+from . import _fast
+
 __all__ = [
     "Thermal",
     "karnopp_friction",
+    "karnopp_friction_reference",
     "stop_force",
+    "stop_force_reference",
     "seat_area",
+    "seat_area_reference",
     "poppet_contact",
     "cavity_state_specs",
     "cavity_temperature",
@@ -41,7 +46,7 @@ Thermal = Literal["isothermal", "isentropic", "adiabatic"]
 """Thermal models of a gas cavity (physics.md section 4)."""
 
 
-def karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time):
+def karnopp_friction_reference(F, v, mass, coulomb, stick_velocity, stick_time):
     """Karnopp (1985) stick-slip Coulomb friction force [N].
 
     Outside the stick band (``|v| >= stick_velocity``) the friction is the
@@ -80,7 +85,12 @@ def karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time):
     return np.where(np.abs(v) < stick_velocity, f_stick, f_slip)
 
 
-def stop_force(x, v, lo, hi, stiffness, damping):
+def karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time):
+    """Compiled :func:`karnopp_friction_reference` (a numba ufunc, equal to rounding)."""
+    return _fast.karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time)
+
+
+def stop_force_reference(x, v, lo, hi, stiffness, damping):
     """Penalty force of the hard stops at ``lo`` and ``hi`` [N].
 
     A penetrating body feels a spring-damper that only pushes (never pulls):
@@ -112,7 +122,12 @@ def stop_force(x, v, lo, hi, stiffness, damping):
     return f_lo - f_hi
 
 
-def seat_area(lift, diameter, cap):
+def stop_force(x, v, lo, hi, stiffness, damping):
+    """Compiled :func:`stop_force_reference` (a numba ufunc, equal to rounding)."""
+    return _fast.stop_force(x, v, lo, hi, stiffness, damping)
+
+
+def seat_area_reference(lift, diameter, cap):
     """Curtain flow area of a poppet seat, capped at the port area [m^2].
 
     .. math:: a = \\min(\\pi d_{seat} \\max(h, 0), a_{port})
@@ -132,6 +147,11 @@ def seat_area(lift, diameter, cap):
         Geometric flow area [m^2].
     """
     return np.minimum(np.pi * diameter * np.maximum(lift, 0.0), cap)
+
+
+def seat_area(lift, diameter, cap):
+    """Compiled :func:`seat_area_reference` (a numba ufunc, equal to rounding)."""
+    return _fast.seat_area(lift, diameter, cap)
 
 
 def poppet_contact(delta, seat_stiffness, preload, rate):

@@ -11,7 +11,8 @@ from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, par
 from netsim.gas import R_AIR, isentropic_temperature, volume_pressure_rate
 from netsim.units import INCH, PSI
 
-from ._piston import karnopp_friction, stop_force
+from ._fast import chamber_acceleration
+from ._piston import karnopp_friction_reference, stop_force_reference
 
 Thermal = Literal["isothermal", "isentropic", "adiabatic"]
 
@@ -174,17 +175,27 @@ class BrakeChamber(Component):
         d = {"p": volume_pressure_rate(g.opt.thermal, p, T["port"], V, q.area * vel, m["port"], H["port"])}
         if g.opt.thermal == "adiabatic":
             d["m"] = m["port"]
+        d["x"] = vel
+        d["v"] = chamber_acceleration(p, pos, vel, q.area, q.p_atm, q.spring_preload, q.spring_rate,
+                                      q.load_stiffness, q.contact_stroke, q.stroke, q.stop_stiffness,
+                                      q.stop_damping, q.viscous, q.mass, q.coulomb, q.stick_velocity,
+                                      q.stick_time)
+        return d
+
+    @classmethod
+    def acceleration_reference(cls, g, p, pos, vel):
+        """numpy reference of the compiled push-rod acceleration [m/s^2]
+        (:func:`components._fast.chamber_acceleration`)."""
+        q = g.p
         # gas, springs and brake load (stops excluded), then the stops: a penalty
         # spring with critical damping that can only push the piston out of the
         # stop, never pull it back in (no "sticky" stop on release)
         F = _static_force(q.area * (p - q.p_atm), pos, q.spring_preload, q.spring_rate,
                           q.load_stiffness, q.contact_stroke, q.stroke, 0.0)
-        F = F + stop_force(pos, vel, 0.0, q.stroke, q.stop_stiffness, q.stop_damping) - q.viscous * vel
+        F = F + stop_force_reference(pos, vel, 0.0, q.stroke, q.stop_stiffness, q.stop_damping) - q.viscous * vel
         # Karnopp stick-slip: inside the band friction holds the piston if it can
-        fric = karnopp_friction(F, vel, q.mass, q.coulomb, q.stick_velocity, q.stick_time)
-        d["x"] = vel
-        d["v"] = (F - fric) / q.mass
-        return d
+        fric = karnopp_friction_reference(F, vel, q.mass, q.coulomb, q.stick_velocity, q.stick_time)
+        return (F - fric) / q.mass
 
     @classmethod
     def outputs(cls, g, x, u, P, T, m, H):

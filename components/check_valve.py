@@ -8,6 +8,8 @@ from netsim import Component, Parameters, PortSpec, VariableSpec, param
 from netsim.gas import B_LAM_DEFAULT, CP_AIR, R_CRIT, orifice_mass_flow
 from netsim.units import PSI
 
+from . import _fast
+
 __all__ = ["CheckValve", "CheckValveParams", "smooth_opening"]
 
 
@@ -38,6 +40,12 @@ def smooth_opening(dp, crack, band):
     >>> [float(smooth_opening(dp, 1000.0, 2000.0)) for dp in (0.0, 1000.0, 2000.0, 3000.0, 5000.0)]
     [0.0, 0.0, 0.5, 1.0, 1.0]
     """
+    s = _fast.smooth_opening(dp, crack, band)
+    return s if np.ndim(s) else float(s)
+
+
+def smooth_opening_reference(dp, crack, band):
+    """numpy reference of the compiled :func:`smooth_opening`."""
     xi = np.clip((np.asarray(dp, dtype=float) - crack) / band, 0.0, 1.0)
     s = xi * xi * (3.0 - 2.0 * xi)
     return s if np.ndim(s) else float(s)

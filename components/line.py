@@ -47,6 +47,7 @@ import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
 from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_flow)
+from netsim._fast import isentropic_temperature
 from netsim.units import INCH
 
 __all__ = ["Line", "LineParams", "HOSE_BORE", "MAX_SEGMENTS", "POINTS_PER_WAVELENGTH"]
@@ -457,6 +458,11 @@ class Line(Component):
         n = c0.n_segments
         g.opt["N"] = n
         g.opt["faces"] = np.array(c0._faces(), dtype=np.intp)
+        faces = c0._faces()
+        assert faces == list(range(faces[0], faces[-1] + 1))  # a contiguous range of faces
+        g.opt["face_slice"] = slice(faces[0], faces[-1] + 1)
+        g.opt["p_names"] = tuple(f"p{i}" for i in range(n))
+        g.opt["f_names"] = tuple(f"mdot{j}" for j in faces)
         h = np.array([c.segment_length for c in g.components])
         w = np.ones(n)
         lw = np.ones(n + 1)
@@ -473,21 +479,44 @@ class Line(Component):
         q["A_ell"] = q.A[:, None] / ell
         q["r_lam"] = 128.0 * q.viscosity[:, None] * ell / (np.pi * q.bore[:, None] ** 4)
         q["re_per_mdot"] = 4.0 / (np.pi * q.bore * q.viscosity)
+        q["A_ell_f"] = q.A_ell[:, g.opt.face_slice]
+        q["r_lam_f"] = q.r_lam[:, g.opt.face_slice]
         g.opt["k"] = GAMMA if g.opt.thermal == "isentropic" else 1.0
         q["tau_d"] = q.damping * h / np.array([c.wave_speed for c in g.components])
         g.opt["damped"] = bool(np.any(q.tau_d > 0.0))
 
+    @staticmethod
+    def _block(x, names):
+        """States ``names`` (consecutive in the group's state-major block) as
+        one ``(..., n_inst, len(names))`` array: a strided view of the state
+        vector when they are laid out consecutively (always in an assembled
+        evaluation), a stacked copy otherwise."""
+        a = x[names[0]]
+        k = len(names)
+        if k == 1:
+            return a[..., None]
+        b = x[names[-1]]
+        step = a.shape[-1] * a.strides[-1]
+        if (b.strides == a.strides and b.shape == a.shape and a.shape[-1] > 0
+                and b.__array_interface__["data"][0] - a.__array_interface__["data"][0] == (k - 1) * step):
+            return np.lib.stride_tricks.as_strided(a, shape=a.shape + (k,), strides=a.strides + (step,),
+                                                   writeable=False)
+        return np.stack([x[s] for s in names], axis=-1)
+
     @classmethod
     def _nodes(cls, g, x):
-        """Node pressures and temperatures, shape (..., n_inst, N)."""
-        N = g.opt.N
-        p = np.stack([x[f"p{i}"] for i in range(N)], axis=-1)
+        """Node pressures and temperatures, shape (..., n_inst, N) (computed
+        once per evaluation: cached in the evaluation's state dict ``x``)."""
+        hit = x.get("\0nodes")
+        if hit is not None:
+            return hit
+        p = cls._block(x, g.opt.p_names)
         T0 = g.p.temperature[:, None]
         if g.opt.thermal == "isentropic":
-            pr = np.maximum(p, _P_FLOOR) / g.p.pressure[:, None]
-            T = T0 * pr ** ((GAMMA - 1.0) / GAMMA)
+            T = isentropic_temperature(np.maximum(p, _P_FLOOR), g.p.pressure[:, None], T0)
         else:
             T = np.broadcast_to(T0, p.shape)
+        x["\0nodes"] = (p, T)
         return p, T
 
     @classmethod
@@ -530,12 +559,16 @@ class Line(Component):
     def _face_flows(cls, g, x, m):
         """Mass flows through all faces 0..N, shape (..., n_inst, N+1)."""
         N = g.opt.N
-        ref = x["p0"]
-        F = np.empty(ref.shape + (N + 1,))
-        for j in range(1, N):
-            F[..., j] = x[f"mdot{j}"]
-        F[..., 0] = x["mdot0"] if g.opt.flow_a else m["a"]
-        F[..., N] = x[f"mdot{N}"] if g.opt.flow_b else -m["b"]
+        Fs = cls._block(x, g.opt.f_names)
+        if g.opt.flow_a and g.opt.flow_b:
+            return Fs
+        F = np.empty(Fs.shape[:-1] + (N + 1,))
+        f0, f1 = g.opt.face_slice.start, g.opt.face_slice.stop
+        F[..., f0:f1] = Fs
+        if not g.opt.flow_a:
+            F[..., 0] = m["a"]
+        if not g.opt.flow_b:
+            F[..., N] = -m["b"]
         return F
 
     @classmethod
@@ -559,26 +592,28 @@ class Line(Component):
             d["p_f"] = (src - x["p_f"]) / g.p.tau_eff
             return d
         q = g.p
-        N = g.opt.N
         p, Tn = cls._nodes(g, x)
         F = cls._face_flows(g, x, m)
         dp = g.opt.k * R_AIR * Tn * (F[..., :-1] - F[..., 1:]) / q.V
-        # momentum of the state faces: left / right pressures and densities
-        faces = g.opt.faces
-        pl = np.concatenate([P["a"][..., None], p], axis=-1)[..., faces]
-        pr = np.concatenate([p, P["b"][..., None]], axis=-1)[..., faces]
-        Tl = np.concatenate([T["a"][..., None], Tn], axis=-1)[..., faces]
-        Tr = np.concatenate([Tn, T["b"][..., None]], axis=-1)[..., faces]
-        rho = 0.5 * (np.maximum(pl, _P_FLOOR) / Tl + np.maximum(pr, _P_FLOOR) / Tr) / R_AIR
-        Ff = F[..., faces]
+        # momentum of the state faces (a contiguous range j0..j1 of faces 0..N):
+        # face j sits between extended node j-1 and j, where the extended nodes
+        # are [end a, p0 .. p{N-1}, end b]
+        fs = g.opt.face_slice
+        fs1 = slice(fs.start + 1, fs.stop + 1)
+        Te = np.concatenate([T["a"][..., None], Tn, T["b"][..., None]], axis=-1)
+        pc = np.maximum(p, _P_FLOOR)
+        pe = np.concatenate([np.maximum(P["a"], _P_FLOOR)[..., None], pc, np.maximum(P["b"], _P_FLOOR)[..., None]],
+                            axis=-1)
+        rho_e = pe / Te
+        rho = (0.5 / R_AIR) * (rho_e[..., fs] + rho_e[..., fs1])
+        Ff = F[..., fs]
         if g.opt.damped:
             # Kelvin-Voigt damper in every compliance: the faces see p + tau_d dp/dt
-            pe = p + q.tau_d[:, None] * dp
-            pl = np.concatenate([P["a"][..., None], pe], axis=-1)[..., faces]
-            pr = np.concatenate([pe, P["b"][..., None]], axis=-1)[..., faces]
-        dF = q.A_ell[:, faces] * (pl - pr - cls.friction(g, Ff, rho, q.r_lam[:, faces]))
-        d = {f"p{i}": dp[..., i] for i in range(N)}
-        d.update({f"mdot{j}": dF[..., k] for k, j in enumerate(faces)})
+            p = p + q.tau_d[:, None] * dp
+        pe = np.concatenate([P["a"][..., None], p, P["b"][..., None]], axis=-1)
+        dF = q.A_ell_f * (pe[..., fs] - pe[..., fs1] - cls.friction(g, Ff, rho, q.r_lam_f))
+        d = dict(zip(g.opt.p_names, np.moveaxis(dp, -1, 0)))
+        d.update(zip(g.opt.f_names, np.moveaxis(dF, -1, 0)))
         return d
 
     @classmethod

@@ -96,3 +96,74 @@ def test_evaluate_matches_reference(layout):
     assert set(outs) == set(oref)
     for k in outs:
         np.testing.assert_allclose(outs[k], oref[k], rtol=1e-12, atol=1e-12 * np.max(np.abs(oref[k])) + 1e-300)
+
+
+def _args(rng, n, specs):
+    """Random arguments: each spec (lo, hi) uniform, with values exactly at
+    0 and at the branch edges mixed in."""
+    return [rng.uniform(lo, hi, n) for lo, hi in specs]
+
+
+def test_compiled_helpers_match_references():
+    """The numba ufuncs of components._fast equal their numpy references to
+    rounding on 20000 random points spanning every branch (stick/slip, in and
+    beyond both stops, open/closed/capped seats, below/inside/above the
+    opening band) and at the exact branch edges."""
+    from components import _fast, _piston, check_valve
+
+    rng = np.random.default_rng(61)
+    n = 20000
+    F, v, mass, fc, vs, ts = _args(rng, n, [(-500, 500), (-3e-3, 3e-3), (0.1, 5), (0, 100), (1e-4, 2e-3),
+                                           (1e-4, 1e-2)])
+    v[:50] = 0.0
+    v[50:100] = vs[50:100]  # the band edge belongs to slip
+    np.testing.assert_allclose(_fast.karnopp_friction(F, v, mass, fc, vs, ts),
+                               _piston.karnopp_friction_reference(F, v, mass, fc, vs, ts), rtol=1e-15, atol=0)
+    x, v2, k, c = _args(rng, n, [(-0.01, 0.08), (-1, 1), (1e5, 1e7), (0, 1e4)])
+    x[:50] = 0.0
+    x[50:100] = 0.0635
+    np.testing.assert_allclose(_fast.stop_force(x, v2, 0.0, 0.0635, k, c),
+                               _piston.stop_force_reference(x, v2, 0.0, 0.0635, k, c), rtol=1e-15, atol=0)
+    lift, d, cap = _args(rng, n, [(-1e-3, 3e-3), (5e-3, 3e-2), (1e-5, 1e-4)])
+    lift[:50] = 0.0
+    np.testing.assert_allclose(_fast.seat_area(lift, d, cap), _piston.seat_area_reference(lift, d, cap),
+                               rtol=1e-15, atol=0)
+    dp, crack, band = _args(rng, n, [(-2e4, 2e4), (0, 7e3), (1e2, 5e3)])
+    dp[:50] = crack[:50]
+    dp[50:100] = crack[50:100] + band[50:100]
+    np.testing.assert_allclose(check_valve.smooth_opening(dp, crack, band),
+                               check_valve.smooth_opening_reference(dp, crack, band), rtol=1e-15, atol=0)
+    assert np.isnan(_fast.karnopp_friction(np.nan, 0.0, 1.0, 1.0, 1e-3, 1e-3))
+    assert np.isnan(_fast.stop_force(np.nan, 0.0, 0.0, 1.0, 1.0, 1.0))
+
+
+def test_chamber_acceleration_matches_reference():
+    """BrakeChamber's compiled push-rod acceleration equals the numpy
+    composition (static force, stops, viscous, Karnopp) it replaced, over
+    strokes below 0, across contact and beyond the full stroke, in and out of
+    the stick band, for a Type 24 and a Type 30 in one group."""
+    import netsim
+    from components import Atmosphere, BrakeChamber, Orifice
+
+    net = netsim.Network("two")
+    net.add(Atmosphere("atm"))
+    for name, ch in (("a", BrakeChamber.type24("a")), ("b", BrakeChamber.type30("b", coulomb=80.0))):
+        net.add(ch)
+        net.add(Orifice(f"o{name}", area=1e-6))
+        net.connect("atm.port", f"o{name}.a")
+        net.connect(f"o{name}.b", f"{name}.port")
+    asm = net.assemble()
+    (g,) = [g for g in asm.groups if g.cls is BrakeChamber]
+    rng = np.random.default_rng(62)
+    p = rng.uniform(5e4, 1.1e6, (4000, 2))
+    x = rng.uniform(-0.005, 0.07, (4000, 2))
+    v = rng.uniform(-0.02, 0.02, (4000, 2))
+    v[:200] = rng.uniform(-1e-3, 1e-3, (200, 2))
+    q = g.p
+    from components._fast import chamber_acceleration
+
+    a = chamber_acceleration(p, x, v, q.area, q.p_atm, q.spring_preload, q.spring_rate, q.load_stiffness,
+                             q.contact_stroke, q.stroke, q.stop_stiffness, q.stop_damping, q.viscous, q.mass,
+                             q.coulomb, q.stick_velocity, q.stick_time)
+    ref = BrakeChamber.acceleration_reference(g, p, x, v)
+    np.testing.assert_allclose(a, ref, rtol=1e-12, atol=1e-9)

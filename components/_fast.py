@@ -1,0 +1,109 @@
+"""Compiled (numba) element-wise kernels of the components' hot helpers.
+
+Each is a numba ufunc equal, to rounding, to the numpy reference in
+:mod:`components._piston`, :mod:`components.check_valve` or
+:mod:`components.chamber` (``*_reference``; ``tests/test_fast_path.py``
+checks them against each other on random arguments, including the branch
+edges). They broadcast like any numpy ufunc (over a kernel group's instances
+and an optional leading axis) and cost one call instead of the five to
+fifteen numpy operations, each with its own temporary array, of the
+reference. Compiled once and cached on disk (``cache=True``), like
+:mod:`netsim._fast`.
+
+NaN arguments (which only a failing integration produces, and which the
+solver reports) give NaN, as in the references.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+_F8 = "float64("
+
+
+def _sig(n):
+    return [_F8 + ", ".join(["float64"] * n) + ")"]
+
+
+@numba.njit(cache=True, inline="always")
+def _karnopp(F, v, mass, coulomb, stick_velocity, stick_time):
+    if v != v or F != F:
+        return math.nan
+    if abs(v) < stick_velocity:
+        need = F + mass * v / stick_time
+        if need < -coulomb:
+            return -coulomb
+        if need > coulomb:
+            return coulomb
+        return need
+    if v > 0.0:
+        return coulomb
+    if v < 0.0:
+        return -coulomb
+    return 0.0 * coulomb
+
+
+@numba.njit(cache=True, inline="always")
+def _stop(x, v, lo, hi, stiffness, damping):
+    if x != x or v != v:
+        return math.nan
+    f = 0.0
+    below = lo - x
+    if below > 0.0:
+        f_lo = stiffness * below - damping * v
+        if f_lo > 0.0:
+            f = f_lo
+    above = x - hi
+    if above > 0.0:
+        f_hi = stiffness * above + damping * v
+        if f_hi > 0.0:
+            f = f - f_hi
+    return f
+
+
+@numba.vectorize(_sig(6), cache=True)
+def karnopp_friction(F, v, mass, coulomb, stick_velocity, stick_time):
+    """Karnopp stick-slip friction force [N] (see :func:`components._piston.karnopp_friction`)."""
+    return _karnopp(F, v, mass, coulomb, stick_velocity, stick_time)
+
+
+@numba.vectorize(_sig(6), cache=True)
+def stop_force(x, v, lo, hi, stiffness, damping):
+    """Penalty force of the hard stops [N] (see :func:`components._piston.stop_force`)."""
+    return _stop(x, v, lo, hi, stiffness, damping)
+
+
+@numba.vectorize(_sig(3), cache=True)
+def seat_area(lift, diameter, cap):
+    """Curtain area min(pi d max(h, 0), cap) [m^2] (see :func:`components._piston.seat_area`)."""
+    if lift != lift:
+        return math.nan
+    a = math.pi * diameter * (lift if lift > 0.0 else 0.0)
+    return a if a < cap else cap
+
+
+@numba.vectorize(_sig(3), cache=True)
+def smooth_opening(dp, crack, band):
+    """C1 smoothstep opening fraction [-] (see :func:`components.check_valve.smooth_opening`)."""
+    xi = (dp - crack) / band
+    if xi != xi:
+        return math.nan
+    if xi < 0.0:
+        xi = 0.0
+    elif xi > 1.0:
+        xi = 1.0
+    return xi * xi * (3.0 - 2.0 * xi)
+
+
+@numba.vectorize(_sig(17), cache=True)
+def chamber_acceleration(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous,
+                         mass, coulomb, stick_velocity, stick_time):
+    """dv/dt [m/s^2] of the brake chamber's push rod: gas, spring and brake
+    load, the hard stops, viscous and Karnopp friction, in the order of
+    :meth:`components.chamber.BrakeChamber.derivatives`."""
+    xl = x - xc
+    F = area * (p - p_atm) - f0 - ks * x - k_load * (xl if xl > 0.0 else 0.0)
+    F = F + _stop(x, v, 0.0, stroke, k_stop, c_stop) - viscous * v
+    return (F - _karnopp(F, v, mass, coulomb, stick_velocity, stick_time)) / mass
