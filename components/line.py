@@ -486,21 +486,13 @@ class Line(Component):
         g.opt["damped"] = bool(np.any(q.tau_d > 0.0))
 
     @staticmethod
-    def _block(x, names):
-        """States ``names`` (consecutive in the group's state-major block) as
-        one ``(..., n_inst, len(names))`` array: a strided view of the state
-        vector when they are laid out consecutively (always in an assembled
-        evaluation), a stacked copy otherwise."""
-        a = x[names[0]]
-        k = len(names)
-        if k == 1:
-            return a[..., None]
-        b = x[names[-1]]
-        step = a.shape[-1] * a.strides[-1]
-        if (b.strides == a.strides and b.shape == a.shape and a.shape[-1] > 0
-                and b.__array_interface__["data"][0] - a.__array_interface__["data"][0] == (k - 1) * step):
-            return np.lib.stride_tricks.as_strided(a, shape=a.shape + (k,), strides=a.strides + (step,),
-                                                   writeable=False)
+    def _block(x, start, names):
+        """States ``names`` (positions ``start ..`` of the group's state-major
+        block) as one ``(..., n_inst, len(names))`` array: a view in an
+        assembled evaluation (:meth:`netsim.assembly.StateDict.block`), a
+        stacked copy for a plain dict."""
+        if hasattr(x, "block"):
+            return x.block(start, start + len(names))
         return np.stack([x[s] for s in names], axis=-1)
 
     @classmethod
@@ -510,7 +502,7 @@ class Line(Component):
         hit = x.get("\0nodes")
         if hit is not None:
             return hit
-        p = cls._block(x, g.opt.p_names)
+        p = cls._block(x, 0, g.opt.p_names)
         T0 = g.p.temperature[:, None]
         if g.opt.thermal == "isentropic":
             T = isentropic_temperature(np.maximum(p, _P_FLOOR), g.p.pressure[:, None], T0)
@@ -559,7 +551,7 @@ class Line(Component):
     def _face_flows(cls, g, x, m):
         """Mass flows through all faces 0..N, shape (..., n_inst, N+1)."""
         N = g.opt.N
-        Fs = cls._block(x, g.opt.f_names)
+        Fs = cls._block(x, g.opt.N, g.opt.f_names)
         if g.opt.flow_a and g.opt.flow_b:
             return Fs
         F = np.empty(Fs.shape[:-1] + (N + 1,))
@@ -612,9 +604,8 @@ class Line(Component):
             p = p + q.tau_d[:, None] * dp
         pe = np.concatenate([P["a"][..., None], p, P["b"][..., None]], axis=-1)
         dF = q.A_ell_f * (pe[..., fs] - pe[..., fs1] - cls.friction(g, Ff, rho, q.r_lam_f))
-        d = dict(zip(g.opt.p_names, np.moveaxis(dp, -1, 0)))
-        d.update(zip(g.opt.f_names, np.moveaxis(dF, -1, 0)))
-        return d
+        # all derivatives as one state-major block (..., n_states, n_inst)
+        return np.concatenate([dp, dF], axis=-1).swapaxes(-1, -2)
 
     @classmethod
     def outputs(cls, g, x, u, P, T, m, H):

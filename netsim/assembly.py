@@ -28,7 +28,28 @@ import scipy.sparse as sp
 from .component import Group
 from .errors import NetworkError
 
-__all__ = ["Assembly"]
+__all__ = ["Assembly", "StateDict"]
+
+
+class StateDict(dict):
+    """The ``x`` a kernel receives: the group's states by name (views of the
+    flat state vector), plus :meth:`block` for kernels whose states form
+    arrays of their own (a line's node pressures)."""
+
+    __slots__ = ("_flat", "_lo", "_n")
+
+    def block(self, start: int, stop: int) -> np.ndarray:
+        """States ``start .. stop-1`` (positions in the group's
+        ``state_names``) as one ``(..., n_instances, stop - start)`` view."""
+        n = self._n
+        b = self._flat[..., self._lo + start * n: self._lo + stop * n]
+        return b.reshape(b.shape[:-1] + (stop - start, n)).swapaxes(-1, -2)
+
+
+def _states(x, names, lo, n):
+    d = StateDict(names)
+    d._flat, d._lo, d._n = x, lo, n
+    return d
 
 
 class Assembly:
@@ -188,7 +209,8 @@ class Assembly:
                 else:
                     flows.append((spec.name, fp[spec.name]))
                     net.append((spec.name, fp[spec.name], True))
-            plan.append((g, g.cls, states, inputs, tuple(ports), tuple(vol), tuple(flows), tuple(net)))
+            plan.append((g, g.cls, states, inputs, tuple(ports), tuple(vol), tuple(flows), tuple(net),
+                         (o, len(g.state_names), n)))
         self._gather = np.concatenate(gather) if gather else np.zeros(0, dtype=np.intp)
         return plan
 
@@ -295,9 +317,9 @@ class Assembly:
         Pn = np.empty(lead + (self.n_nodes,))
         Tn = np.empty(lead + (self.n_nodes,))
         plan = self._plan
-        xs = [{s: x[..., sl] for s, sl in rec[2]} for rec in plan]
+        xs = [_states(x, {s: x[..., sl] for s, sl in rec[2]}, rec[8][0], rec[8][2]) for rec in plan]
         us = [{s: u[..., sl] for s, sl in rec[3]} for rec in plan]
-        for i, (g, cls, _, _, _, vol, _, _) in enumerate(plan):
+        for i, (g, cls, _, _, _, vol, _, _, _) in enumerate(plan):
             if vol:
                 P, T = cls.node_state(g, xs[i], us[i])
                 for port, sl in vol:
@@ -310,7 +332,7 @@ class Assembly:
         # flows into flow elements
         mflow = np.empty(lead + (self.n_flow_ports,))
         hflow = np.empty(lead + (self.n_flow_ports,))
-        for i, (g, cls, _, _, _, _, flows, _) in enumerate(plan):
+        for i, (g, cls, _, _, _, _, flows, _, _) in enumerate(plan):
             if flows:
                 P, T = PT[i]
                 m, H = cls.port_flows(g, xs[i], us[i], P, T)
@@ -326,7 +348,7 @@ class Assembly:
             hn = -(self._flow_matrix @ hflow.T).T
         dx = np.empty(x.shape)
         outputs = {} if want_outputs else None
-        for i, (g, cls, states, _, _, _, _, net) in enumerate(plan):
+        for i, (g, cls, states, _, _, _, _, net, (o, ns, n)) in enumerate(plan):
             if not states and not want_outputs:
                 continue
             P, T = PT[i]
@@ -334,8 +356,11 @@ class Assembly:
             H = {k: (hflow if is_flow else hn)[..., sl] for k, sl, is_flow in net}
             if states:
                 d = cls.derivatives(g, xs[i], us[i], P, T, m, H)
-                for s, sl in states:
-                    dx[..., sl] = d[s]
+                if isinstance(d, np.ndarray):  # one (..., n_states, n) block (state-major)
+                    dx[..., o: o + ns * n].reshape(lead + (ns, n))[...] = d
+                else:
+                    for s, sl in states:
+                        dx[..., sl] = d[s]
             if want_outputs:
                 vals = cls.outputs(g, xs[i], us[i], P, T, m, H)
                 for vname, arr in vals.items():

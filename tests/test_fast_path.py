@@ -58,7 +58,8 @@ def reference_evaluate(asm, x, u, want_outputs=False):
         if g.state_names:
             d = g.cls.derivatives(g, xs[id(g)], us[id(g)], P, T, m, H)
             for k, s in enumerate(g.state_names):
-                dx[..., g.offset + k * g.n: g.offset + (k + 1) * g.n] = d[s]
+                dk = d[..., k, :] if isinstance(d, np.ndarray) else d[s]  # a block or a dict
+                dx[..., g.offset + k * g.n: g.offset + (k + 1) * g.n] = dk
         if want_outputs:
             for v, arr in g.cls.outputs(g, xs[id(g)], us[id(g)], P, T, m, H).items():
                 arr = np.broadcast_to(arr, lead + (g.n,))
