@@ -25,6 +25,7 @@ from . import _fast
 
 __all__ = [
     "Thermal",
+    "per_evaluation",
     "karnopp_friction",
     "karnopp_friction_reference",
     "stop_force",
@@ -44,6 +45,15 @@ __all__ = [
 
 Thermal = Literal["isothermal", "isentropic", "adiabatic"]
 """Thermal models of a gas cavity (physics.md section 4)."""
+
+
+def per_evaluation(x, key, fn, *args):
+    """``fn(*args)`` computed once per evaluation of the network
+    (:meth:`netsim.assembly.StateDict.memo`) when the kernel's ``x`` comes from
+    an assembled evaluation, every time for a plain dict. Only for values that
+    depend on nothing but the evaluation's ``x``, ``u`` and port states."""
+    memo = getattr(x, "memo", None)
+    return fn(*args) if memo is None else memo(key, fn, *args)
 
 
 def karnopp_friction_reference(F, v, mass, coulomb, stick_velocity, stick_time):

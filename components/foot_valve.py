@@ -8,8 +8,8 @@ from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, par
 from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
-from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, seat_area, seat_flow,
-                      seat_mode)
+from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, per_evaluation, seat_area,
+                      seat_flow, seat_mode)
 
 __all__ = ["FootValve", "FootValveParams"]
 
@@ -340,8 +340,12 @@ class FootValve(Component):
         return {"primary_delivery": x["p_primary"], "secondary_delivery": x["p_secondary"]}, T
 
     @classmethod
+    def _all_flows(cls, g, x, u, P, T):
+        return cls._flows(g, x, P, T, cls._sections(g, x, u))
+
+    @classmethod
     def port_flows(cls, g, x, u, P, T):
-        f = cls._flows(g, x, P, T, cls._sections(g, x, u))
+        f = per_evaluation(x, "flows", cls._all_flows, g, x, u, P, T)
         return ({"primary_supply": f["m_in1"], "secondary_supply": f["m_in2"],
                  "exhaust": -(f["m_ex1"] + f["m_ex2"])},
                 {"primary_supply": f["h_in1"], "secondary_supply": f["h_in2"],
@@ -349,7 +353,7 @@ class FootValve(Component):
 
     @classmethod
     def derivatives(cls, g, x, u, P, T, m, H):
-        f = cls._flows(g, x, P, T, cls._sections(g, x, u))
+        f = per_evaluation(x, "flows", cls._all_flows, g, x, u, P, T)
         d = {}
         for (n, v, _), k in zip(cls._CAV, "12"):
             port = f"{n}_delivery"

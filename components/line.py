@@ -499,16 +499,19 @@ class Line(Component):
     def _nodes(cls, g, x):
         """Node pressures and temperatures, shape (..., n_inst, N) (computed
         once per evaluation: cached in the evaluation's state dict ``x``)."""
-        hit = x.get("\0nodes")
-        if hit is not None:
-            return hit
+        memo = getattr(x, "memo", None)
+        if memo is not None:
+            return memo("line_nodes", cls._compute_nodes, g, x)
+        return cls._compute_nodes(g, x)
+
+    @classmethod
+    def _compute_nodes(cls, g, x):
         p = cls._block(x, 0, g.opt.p_names)
         T0 = g.p.temperature[:, None]
         if g.opt.thermal == "isentropic":
             T = isentropic_temperature(np.maximum(p, _P_FLOOR), g.p.pressure[:, None], T0)
         else:
             T = np.broadcast_to(T0, p.shape)
-        x["\0nodes"] = (p, T)
         return p, T
 
     @classmethod

@@ -9,7 +9,7 @@ from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
 from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, karnopp_friction,
-                      poppet_contact, seat_area, seat_flow, seat_mode, stop_force)
+                      per_evaluation, poppet_contact, seat_area, seat_flow, seat_mode, stop_force)
 
 __all__ = ["RelayValve", "RelayValveParams"]
 
@@ -309,7 +309,11 @@ class RelayValve(Component):
 
     @classmethod
     def _cavity_state(cls, g, x):
-        """Volumes, their rates and temperatures of every cavity, by name."""
+        """Volumes, their rates and temperatures of every cavity, by name (once per evaluation)."""
+        return per_evaluation(x, "cavities", cls._compute_cavity_state, g, x)
+
+    @classmethod
+    def _compute_cavity_state(cls, g, x):
         q, mode = g.p, g.opt.thermal
         out = {}
         for n, V0, sign, _ in cls.cavities(q):
@@ -321,7 +325,11 @@ class RelayValve(Component):
 
     @classmethod
     def _seats(cls, g, x):
-        """Poppet force, lifts and effective areas from the piston position."""
+        """Poppet force, lifts and effective areas from the piston position (once per evaluation)."""
+        return per_evaluation(x, "seats", cls._compute_seats, g, x)
+
+    @classmethod
+    def _compute_seats(cls, g, x):
         q = g.p
         delta = x["x"] - q.exhaust_lift
         f_pop, lift_in = poppet_contact(delta, q.seat_stiffness, q.valve_preload, q.valve_rate)

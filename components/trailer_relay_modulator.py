@@ -7,7 +7,7 @@ import numpy as np
 from netsim import InputSpec, StateSpec, VariableSpec, param
 from netsim.units import PSI
 
-from ._piston import first_order_lag, seat_flow, solenoid_targets
+from ._piston import first_order_lag, per_evaluation, seat_flow, solenoid_targets
 from .relay_valve import RelayValve, RelayValveParams
 from .solenoid_modulator import ExhaustAlone
 
@@ -208,10 +208,14 @@ class TrailerRelayModulator(RelayValve):
         return m_h, h_h, m_v, h_v
 
     @classmethod
+    def _all_flows(cls, g, x, P, T):
+        """Relay (inlet, exhaust) and dome (hold, vent) flows."""
+        return (cls._relay_flows(g, x, P, T, cls._seats(g, x))
+                + cls._dome_flows(g, x, P, T, cls._cavity_state(g, x)))
+
+    @classmethod
     def port_flows(cls, g, x, u, P, T):
-        cs = cls._cavity_state(g, x)
-        m_in, h_in, m_ex, h_ex = cls._relay_flows(g, x, P, T, cls._seats(g, x))
-        _, _, m_v, h_v = cls._dome_flows(g, x, P, T, cs)
+        m_in, h_in, m_ex, h_ex, _, _, m_v, h_v = per_evaluation(x, "flows", cls._all_flows, g, x, P, T)
         return {"supply": m_in, "exhaust": -(m_ex + m_v)}, {"supply": h_in, "exhaust": -(h_ex + h_v)}
 
     @classmethod
@@ -222,8 +226,7 @@ class TrailerRelayModulator(RelayValve):
     def derivatives(cls, g, x, u, P, T, m, H):
         cs = cls._cavity_state(g, x)
         seats = cls._seats(g, x)
-        m_in, h_in, m_ex, h_ex = cls._relay_flows(g, x, P, T, seats)
-        m_h, h_h, m_v, h_v = cls._dome_flows(g, x, P, T, cs)
+        m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v = per_evaluation(x, "flows", cls._all_flows, g, x, P, T)
         d = {}
         cls._write_cavities(g, x, d, cs, {
             "control": (m["control"] - m_h, H["control"] - h_h),

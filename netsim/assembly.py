@@ -36,7 +36,18 @@ class StateDict(dict):
     flat state vector), plus :meth:`block` for kernels whose states form
     arrays of their own (a line's node pressures)."""
 
-    __slots__ = ("_flat", "_lo", "_n")
+    __slots__ = ("_flat", "_lo", "_n", "_memo")
+
+    def memo(self, key, fn, *args):
+        """``fn(*args)``, computed once per evaluation: the kernels of one
+        evaluation share their group's ``x``, and between them ``x``, ``u`` and
+        the port states are fixed, so a value that depends only on those (a
+        valve's seat areas, needed by ``port_flows`` and ``derivatives``) can
+        be reused."""
+        m = self._memo
+        if key not in m:
+            m[key] = fn(*args)
+        return m[key]
 
     def block(self, start: int, stop: int) -> np.ndarray:
         """States ``start .. stop-1`` (positions in the group's
@@ -48,7 +59,7 @@ class StateDict(dict):
 
 def _states(x, names, lo, n):
     d = StateDict(names)
-    d._flat, d._lo, d._n = x, lo, n
+    d._flat, d._lo, d._n, d._memo = x, lo, n, {}
     return d
 
 
