@@ -107,3 +107,21 @@ def chamber_acceleration(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_sto
     F = area * (p - p_atm) - f0 - ks * x - k_load * (xl if xl > 0.0 else 0.0)
     F = F + _stop(x, v, 0.0, stroke, k_stop, c_stop) - viscous * v
     return (F - _karnopp(F, v, mass, coulomb, stick_velocity, stick_time)) / mass
+
+# numba's DUFunc wrapper costs about 1 us of Python per call on top of the
+# plain numpy ufunc it builds for the declared float64 signature; the kernels
+# call these tens of times per right-hand side, so export the numpy ufuncs
+# (the DUFuncs stay referenced in _DUFUNCS, which keeps their code alive).
+_DUFUNCS = {}
+
+
+def _plain(f):
+    _DUFUNCS[f.__name__] = f
+    return getattr(f, "ufunc", f)
+
+
+karnopp_friction = _plain(karnopp_friction)
+stop_force = _plain(stop_force)
+seat_area = _plain(seat_area)
+smooth_opening = _plain(smooth_opening)
+chamber_acceleration = _plain(chamber_acceleration)

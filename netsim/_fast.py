@@ -77,3 +77,19 @@ def upstream_temperature(p1, T1, p2, T2, b_lam):
         return T1
     w = z * z * (3.0 - 2.0 * z)
     return w * T1 + (1.0 - w) * T2
+
+# numba's DUFunc wrapper costs about 1 us of Python per call on top of the
+# plain numpy ufunc it builds for the declared float64 signature; the kernels
+# call these tens of times per right-hand side, so export the numpy ufuncs
+# (the DUFuncs stay referenced in _DUFUNCS, which keeps their code alive).
+_DUFUNCS = {}
+
+
+def _plain(f):
+    _DUFUNCS[f.__name__] = f
+    return getattr(f, "ufunc", f)
+
+
+orifice_mass_flow = _plain(orifice_mass_flow)
+isentropic_temperature = _plain(isentropic_temperature)
+upstream_temperature = _plain(upstream_temperature)

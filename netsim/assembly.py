@@ -324,6 +324,8 @@ class Assembly:
         ``x`` is ``(n_states,)`` or ``(n_times, n_states)``, ``u`` matching.
         Returns ``dx`` and, with ``want_outputs``, a dict of every variable.
         """
+        if x.ndim == 1 and not want_outputs:
+            return self._evaluate1(x, u)
         lead = x.shape[:-1]
         Pn = np.empty(lead + (self.n_nodes,))
         Tn = np.empty(lead + (self.n_nodes,))
@@ -381,6 +383,67 @@ class Assembly:
                         if full not in self.state_index:
                             outputs[full] = np.array(arr[..., j])
         return (dx, outputs) if want_outputs else dx
+
+    def _single(self):
+        """Work arrays of a single-point evaluation and, built once, every
+        kernel argument as a view of them: a right-hand-side call copies x and
+        u in, runs the kernels and fills the arrays in place, creating no dicts
+        or views. (Single-threaded: one evaluation at a time per Assembly.)"""
+        n_in = self.u0.size
+        bx, bu = np.empty(self.n_states), np.empty(n_in)
+        Pn, Tn = np.empty(self.n_nodes), np.empty(self.n_nodes)
+        Pg, Tg = np.empty(self._gather.size), np.empty(self._gather.size)
+        mf, hf = np.empty(self.n_flow_ports), np.empty(self.n_flow_ports)
+        mn, hn = np.empty(self.n_nodes), np.empty(self.n_nodes)
+        xs, us, vol, flo, der = [], [], [], [], []
+        for g, cls, states, inputs, ports, v, flows, net, (o, ns, n) in self._plan:
+            x = _states(bx, {s: bx[sl] for s, sl in states}, o, n)
+            u = {s: bu[sl] for s, sl in inputs}
+            P = {k: Pg[sl] for k, sl in ports}
+            T = {k: Tg[sl] for k, sl in ports}
+            xs.append(x)
+            if v:
+                vol.append((g, cls, x, u, tuple((port, Pn[sl], Tn[sl]) for port, sl in v)))
+            if flows:
+                flo.append((g, cls, x, u, P, T, tuple((port, mf[sl], hf[sl]) for port, sl in flows)))
+            if states:
+                m = {k: (mf if f else mn)[sl] for k, sl, f in net}
+                H = {k: (hf if f else hn)[sl] for k, sl, f in net}
+                der.append((g, cls, x, u, P, T, m, H, states, o, ns, n))
+        self._one = (bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, tuple(xs), tuple(vol), tuple(flo), tuple(der))
+        return self._one
+
+    def _evaluate1(self, x, u):
+        """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`."""
+        one = getattr(self, "_one", None) or self._single()
+        bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, xs, vol, flo, der = one
+        bx[:] = x
+        bu[:] = u
+        for s in xs:
+            s._memo.clear()
+        for g, cls, xg, ug, ports in vol:
+            P, T = cls.node_state(g, xg, ug)
+            for port, p_out, t_out in ports:
+                p_out[:] = P[port]
+                t_out[:] = T[port]
+        np.take(Pn, self._gather, out=Pg)
+        np.take(Tn, self._gather, out=Tg)
+        for g, cls, xg, ug, P, T, ports in flo:
+            m, H = cls.port_flows(g, xg, ug, P, T)
+            for port, m_out, h_out in ports:
+                m_out[:] = m[port]
+                h_out[:] = H[port]
+        np.negative(np.bincount(self._flow_nodes, weights=mf, minlength=self.n_nodes), out=mn)
+        np.negative(np.bincount(self._flow_nodes, weights=hf, minlength=self.n_nodes), out=hn)
+        dx = np.empty(self.n_states)
+        for g, cls, xg, ug, P, T, m, H, states, o, ns, n in der:
+            d = cls.derivatives(g, xg, ug, P, T, m, H)
+            if isinstance(d, np.ndarray):
+                dx[o: o + ns * n] = d.reshape(ns * n)
+            else:
+                for s, sl in states:
+                    dx[sl] = d[s]
+        return dx
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt at time ``t`` for state ``x`` and input vector ``u``."""
