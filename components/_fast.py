@@ -97,16 +97,25 @@ def smooth_opening(dp, crack, band):
     return xi * xi * (3.0 - 2.0 * xi)
 
 
+@numba.njit(cache=True)
+def chamber_acceleration_scalar(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous,
+                                mass, coulomb, stick_velocity, stick_time):
+    """Scalar body of :func:`chamber_acceleration` (for compiled kernels)."""
+    xl = x - xc
+    F = area * (p - p_atm) - f0 - ks * x - k_load * (xl if xl > 0.0 else 0.0)
+    F = F + _stop(x, v, 0.0, stroke, k_stop, c_stop) - viscous * v
+    return (F - _karnopp(F, v, mass, coulomb, stick_velocity, stick_time)) / mass
+
+
 @numba.vectorize(_sig(17), cache=True)
 def chamber_acceleration(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous,
                          mass, coulomb, stick_velocity, stick_time):
     """dv/dt [m/s^2] of the brake chamber's push rod: gas, spring and brake
     load, the hard stops, viscous and Karnopp friction, in the order of
     :meth:`components.chamber.BrakeChamber.derivatives`."""
-    xl = x - xc
-    F = area * (p - p_atm) - f0 - ks * x - k_load * (xl if xl > 0.0 else 0.0)
-    F = F + _stop(x, v, 0.0, stroke, k_stop, c_stop) - viscous * v
-    return (F - _karnopp(F, v, mass, coulomb, stick_velocity, stick_time)) / mass
+    return chamber_acceleration_scalar(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop,
+                                       viscous, mass, coulomb, stick_velocity, stick_time)
+
 
 # numba's DUFunc wrapper costs about 1 us of Python per call on top of the
 # plain numpy ufunc it builds for the declared float64 signature; the kernels

@@ -55,6 +55,15 @@ class Supply(_Boundary):
         return self.params.pressure
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not Supply:
+            return None
+        from . import _compiled
+
+        return _compiled.supply(g)
+
+    @classmethod
     def node_state(cls, g, x, u):
         return {"port": u["pressure"]}, {"port": g.p.temperature}
 
@@ -75,6 +84,15 @@ class Atmosphere(_Boundary):
 
     Variables: ``p``, ``T``, ``mdot`` (negative while air is exhausted into it).
     """
+
+    @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not Atmosphere:
+            return None
+        from . import _compiled
+
+        return _compiled.atmosphere(g)
 
     def __init__(self, name: str, pressure: float = 101325.0, temperature: float = 293.15, **kw):
         super().__init__(name, pressure=pressure, temperature=temperature, **kw)

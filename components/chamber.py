@@ -150,6 +150,15 @@ class BrakeChamber(Component):
 
     # ------------------------------------------------------------- kernels
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not BrakeChamber:
+            return None
+        from . import _compiled
+
+        return _compiled.chamber(g)
+
+    @classmethod
     def prepare(cls, g):
         g.p["stop_damping"] = 2.0 * np.sqrt(g.p.stop_stiffness * g.p.mass)
 

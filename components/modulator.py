@@ -77,6 +77,15 @@ class Modulator(TwoPathModulator):
     inputs = (InputSpec("command", "-", "+1 build, 0 hold, -1 exhaust", default=1.0, values=(-1.0, 0.0, 1.0)),)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not Modulator:
+            return None
+        from . import _compiled
+
+        return _compiled.modulator(g)
+
+    @classmethod
     def areas(cls, g, u, P):
         cmd, q = u["command"], g.p
         return np.where(cmd > 0.5, q.cd * q.supply_area, 0.0), np.where(cmd < -0.5, q.cd * q.exhaust_area, 0.0)

@@ -68,6 +68,15 @@ class Orifice(Component):
             self.fail("cd is not used with discharge='jobson' (Cd = cv * Cc(r)); set ci and cv instead")
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not Orifice:
+            return None
+        from . import _compiled
+
+        return _compiled.orifice(g)
+
+    @classmethod
     def flow(cls, g, P, T, opening=1.0):
         pa, pb = P["a"], P["b"]
         return orifice_flow(pa, T["a"], pb, T["b"], discharge_area(g, pa, pb, g.p.area * opening), g.p.b_lam)

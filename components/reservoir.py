@@ -71,6 +71,15 @@ class Reservoir(Component):
         return {"p": p.pressure, "m": p.pressure * p.volume / (R_AIR * p.temperature)}
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
+        if g.cls is not Reservoir:
+            return None
+        from . import _compiled
+
+        return _compiled.reservoir(g)
+
+    @classmethod
     def _T(cls, g, x):
         mode = g.opt.thermal
         if mode == "isothermal":

@@ -3,7 +3,9 @@
 Each is a numba ufunc equal, to rounding, to the numpy reference
 implementation in :mod:`netsim.gas` (tests check it); they broadcast like any
 numpy ufunc and cost a few microseconds per call instead of tens. Compiled
-once and cached on disk (``cache=True``).
+once and cached on disk (``cache=True``). The scalar bodies (``*_scalar``)
+are plain ``njit`` functions, for other compiled code (the components'
+compiled kernels).
 """
 
 from __future__ import annotations
@@ -31,8 +33,8 @@ def _fsub(r):
     return math.sqrt(v) if v > 0.0 else 0.0
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
-def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
+@numba.njit(cache=True)
+def orifice_mass_flow_scalar(p1, T1, p2, T2, cda, b_lam):
     """Bidirectional orifice mass flow from side 1 to side 2 [kg/s]."""
     if p1 >= p2:
         pu, pd, Tu, sgn = p1, p2, T1, 1.0
@@ -54,14 +56,26 @@ def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
     return sgn * cda * pu * math.sqrt(2.0 / (_R * Tu)) * f
 
 
-@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
-def isentropic_temperature(p, p0, T0):
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64)"], cache=True)
+def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
+    """Bidirectional orifice mass flow from side 1 to side 2 [kg/s]."""
+    return orifice_mass_flow_scalar(p1, T1, p2, T2, cda, b_lam)
+
+
+@numba.njit(cache=True)
+def isentropic_temperature_scalar(p, p0, T0):
     """T0 (max(p, 1 Pa)/p0)^((gamma-1)/gamma) [K] (the floor keeps T > 0 for trial states)."""
     return T0 * ((p if p > 1.0 else 1.0) / p0) ** ((_G - 1.0) / _G)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
-def upstream_temperature(p1, T1, p2, T2, b_lam):
+@numba.vectorize(["float64(float64, float64, float64)"], cache=True)
+def isentropic_temperature(p, p0, T0):
+    """T0 (max(p, 1 Pa)/p0)^((gamma-1)/gamma) [K] (the floor keeps T > 0 for trial states)."""
+    return isentropic_temperature_scalar(p, p0, T0)
+
+
+@numba.njit(cache=True)
+def upstream_temperature_scalar(p1, T1, p2, T2, b_lam):
     """Upstream temperature blended across zero pressure difference: T1 beyond
     the laminar band for flow 1 -> 2, T2 for 2 -> 1, a C1 smoothstep between."""
     hi = p1 if p1 > p2 else p2
@@ -83,6 +97,13 @@ def upstream_temperature(p1, T1, p2, T2, b_lam):
 # call these tens of times per right-hand side, so export the numpy ufuncs
 # (the DUFuncs stay referenced in _DUFUNCS, which keeps their code alive).
 _DUFUNCS = {}
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64)"], cache=True)
+def upstream_temperature(p1, T1, p2, T2, b_lam):
+    """Upstream temperature blended across zero pressure difference: T1 beyond
+    the laminar band for flow 1 -> 2, T2 for 2 -> 1, a C1 smoothstep between."""
+    return upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
 
 
 def _plain(f):

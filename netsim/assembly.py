@@ -413,8 +413,59 @@ class Assembly:
         self._one = (bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, tuple(xs), tuple(vol), tuple(flo), tuple(der))
         return self._one
 
+    compiled = True
+    """Use a compiled whole-network right-hand side for single-point
+    evaluations when every group provides one (set False to force the numpy
+    kernels, e.g. to compare)."""
+
+    def _compiled_rhs(self):
+        """``f(x, u) -> dx`` from the components' compiled kernels, or None.
+
+        A component class may provide ``compiled(g)`` returning ``(backend,
+        kind, Q)``: a backend module with ``make_rhs``, its kernel number there
+        and the group's parameters as an ``(n_params, n)`` array (or None when
+        the group's options are not compiled). If every group has one, from
+        one backend, the backend gets the layout as a table with one row per
+        group: ``kind``, state offset, number of states, instances, input
+        offset, inputs, first node of its volume ports, volume ports, first
+        slot in the gathered port states, ports, first flow slot, flow ports,
+        offset in ``port_is_flow``, offset in the flat parameters, parameter
+        rows (all slices state-/port-major, instance fastest).
+        """
+        specs = []
+        for g in self.groups:
+            f = getattr(g.cls, "compiled", None)
+            s = f(g) if f is not None else None
+            if s is None:
+                return None
+            specs.append(s)
+        if not specs or any(s[0] is not specs[0][0] for s in specs):
+            return None
+        rows, port_is_flow, qs = [], [], []
+        qo = pko = 0
+        for (g, _, _, inputs, ports, vol, flows, net, (o, ns, n)), (_, kind, Q) in zip(self._plan, specs):
+            first = [seq[0][1].start if seq else 0 for seq in (inputs, vol, ports, flows)]
+            for seq, lo in zip((inputs, vol, ports, flows), first):
+                assert all(sl.start == lo + j * n and sl.stop == lo + (j + 1) * n for j, (_, sl, *_) in enumerate(seq))
+            Q = np.asarray(Q, dtype=float)
+            rows.append([kind, o, ns, n, first[0], len(inputs), first[1], len(vol), first[2], len(ports),
+                         first[3], len(flows), pko, qo, Q.shape[0]])
+            port_is_flow += [1 if is_flow else 0 for _, _, is_flow in net]
+            qs.append(Q.ravel())
+            qo += Q.size
+            pko += len(ports)
+        return specs[0][0].make_rhs(np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
+                                    self._gather, self._flow_nodes, self.n_nodes, self.n_states)
+
     def _evaluate1(self, x, u):
-        """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`."""
+        """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`
+        (or by the compiled whole-network kernel, :meth:`_compiled_rhs`)."""
+        if self.compiled:
+            c = getattr(self, "_crhs", False)
+            if c is False:
+                c = self._crhs = self._compiled_rhs()
+            if c is not None:
+                return c(x, u)
         one = getattr(self, "_one", None) or self._single()
         bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, xs, vol, flo, der = one
         bx[:] = x

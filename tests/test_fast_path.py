@@ -168,3 +168,68 @@ def test_chamber_acceleration_matches_reference():
                              q.coulomb, q.stick_velocity, q.stick_time)
     ref = BrakeChamber.acceleration_reference(g, p, x, v)
     np.testing.assert_allclose(a, ref, rtol=1e-12, atol=1e-9)
+
+
+def _compiled_networks():
+    """Networks made only of compiled component types: every thermal model of
+    the reservoir and the chamber, an orifice with a partial opening, the seed
+    rig's modulator in all three commands, several instances per group."""
+    import netsim
+    from components import Atmosphere, BrakeChamber, Modulator, Orifice, Reservoir, Supply
+
+    nets = [seed_rig.build()]
+    for thermal in ("isothermal", "isentropic", "adiabatic"):
+        net = netsim.Network(f"mix_{thermal}")
+        net.add(Supply("sup", pressure=900e3, temperature=300.0))
+        net.add(Atmosphere("atm", pressure=101e3))
+        net.add(Reservoir("tank", volume=5e-3, pressure=600e3, thermal=thermal))
+        net.add(Orifice("o1", area=10e-6))
+        net.connect("sup.port", "o1.a")
+        net.connect("o1.b", "tank.port")
+        for k, ch in enumerate((BrakeChamber.type30("c0", thermal=thermal),
+                                BrakeChamber.type24("c1", thermal=thermal, pressure=300e3))):
+            net.add(Modulator(f"m{k}", supply_area=20e-6, exhaust_area=30e-6))
+            net.add(ch)
+            net.connect("tank.port", f"m{k}.supply")
+            net.connect(f"m{k}.delivery", f"c{k}.port")
+            net.connect(f"m{k}.exhaust", "atm.port")
+        nets.append(net)
+    return nets
+
+
+@pytest.mark.parametrize("net", _compiled_networks(), ids=lambda n: n.name)
+def test_compiled_rhs_matches_numpy_kernels(net):
+    """The compiled whole-network right-hand side (components._compiled)
+    equals the numpy kernels to 1e-13 relative at 30 random states (pressures
+    +-20 %, strokes across both stops, velocities in and beyond the stick
+    band), random modulator commands and orifice openings, and a supply
+    pressure input."""
+    asm = net.assemble()
+    assert asm._compiled_rhs() is not None
+    rng = np.random.default_rng(63)
+    for _ in range(30):
+        x = asm.x0 * (1.0 + 0.2 * rng.standard_normal(asm.n_states))
+        x += 0.02 * asm.state_scale * rng.standard_normal(asm.n_states)
+        u = asm.u0.copy()
+        for i, spec in enumerate(asm.input_specs):
+            if spec.values is not None:
+                u[i] = rng.choice(spec.values)
+            elif asm.input_names[i].endswith("opening"):
+                u[i] = rng.uniform(0.0, 1.0)
+            elif asm.input_names[i].endswith("pressure"):
+                u[i] *= rng.uniform(0.8, 1.1)
+        asm.compiled = False
+        ref = asm.evaluate(x, u)
+        asm.compiled = True
+        d = asm.evaluate(x, u)
+        assert np.all(np.abs(d - ref) <= 1e-13 * np.abs(ref) + 1e-300), (d, ref)
+
+
+def test_compiled_rhs_only_for_compiled_types():
+    """A network with any group outside the compiled set (a line, a valve, a
+    Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
+    compiled kernel of their parent (their equations may differ)."""
+    asm = bobtail.build().assemble()
+    assert asm._compiled_rhs() is None
+    asm = trailer.build().assemble()
+    assert asm._compiled_rhs() is None

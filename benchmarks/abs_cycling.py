@@ -1,0 +1,80 @@
+"""Benchmark: ABS cycling of one wheel end (issue 6, target 4).
+
+The seed rig (``layouts/seed_rig.py``: 951 kPa supply -> three-state
+modulator -> Type 30 chamber) with the modulator commanded build / hold /
+exhaust (+1 / 0 / -1) in turn every 20 ms for 10 s: a ``Schedule`` of 500
+commands, i.e. 500 exact switching times at which the integration restarts.
+Prints, as a table and as JSON, the wall time per simulated second (median of
+``--repeat`` runs), the real-time factor, the segments, right-hand-side calls
+and Jacobians, and the chamber pressure band of the cycling (a check that the
+run does what it says: the pressure saw-tooths between the hold levels).
+
+    python benchmarks/abs_cycling.py [--t-end 10] [--step 0.02] [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from layouts import seed_rig
+from netsim.signals import Schedule
+
+
+def abs_schedule(t_end: float, step: float) -> Schedule:
+    """Build (+1), hold (0), exhaust (-1), ``step`` seconds each, from t = 0 to ``t_end``."""
+    k = int(round(t_end / step))
+    return Schedule([(i * step, (1.0, 0.0, -1.0)[i % 3]) for i in range(k)])
+
+
+def run(t_end: float, step: float, repeat: int) -> dict:
+    net = seed_rig.build()
+    net.assemble()
+    inputs = {"mod.command": abs_schedule(t_end, step)}
+    net.simulate(t_end=min(t_end, 0.1), output_step=1e-3, inputs=inputs)  # warm-up (numba cache, imports)
+    walls = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = net.simulate(t_end=t_end, output_step=1e-3, inputs=inputs)
+        walls.append(time.perf_counter() - t)
+    wall = statistics.median(walls)
+    p = res["chamber.p"]
+    late = res.time > 1.0  # after the first seconds the cycle is periodic
+    return {
+        "t_end_s": t_end,
+        "switch_period_s": step,
+        "switching_times": len(inputs["mod.command"].breakpoints(0.0, t_end)),
+        "segments": int(res.stats["segments"]),
+        "wall_s": wall,
+        "wall_per_sim_s": wall / t_end,
+        "realtime_factor": t_end / wall,
+        "rhs_calls": int(res.stats["rhs_calls"]),
+        "jacobians": int(res.stats["njev"]),
+        "chamber_p_min_kPa": float(np.min(p[late])) / 1e3,
+        "chamber_p_max_kPa": float(np.max(p[late])) / 1e3,
+        "load_1min": os.getloadavg()[0],
+    }
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--step", type=float, default=0.02)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args(argv)
+    row = run(args.t_end, args.step, args.repeat)
+    print(f"ABS cycling benchmark (seed rig, build/hold/exhaust every {args.step * 1e3:g} ms), "
+          f"{platform.machine()}, python {platform.python_version()}, median of {args.repeat}")
+    for k, v in row.items():
+        print(f"  {k:<24}{v:>14.4g}")
+    print(json.dumps({"benchmark": "abs_cycling", **row}))
+
+
+if __name__ == "__main__":
+    main()

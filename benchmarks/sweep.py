@@ -1,0 +1,118 @@
+"""Benchmark: a parameter sweep of the seed rig's full apply on all cores (issue 6, target 5).
+
+``--variants`` variants (default 1000) of the seed rig (``layouts/seed_rig.py``)
+with supply area, exhaust area and supply pressure drawn from a fixed grid
+(+-30 % area, 700-1000 kPa supply), each a 0.6 s full apply at 1 ms output, each reduced
+to its chamber's final pressure and 90 % rise time. Runs them once serially
+(one process) and once with ``concurrent.futures.ProcessPoolExecutor`` on
+``--workers`` processes (default: all cores), each worker taking chunks of
+variants; prints wall times, throughput and the parallel efficiency
+
+    efficiency = T_serial / (workers * T_parallel)
+
+as a table and JSON, and checks that both runs give identical results. The
+serial and parallel timings both exclude process start-up and the first
+(compiling/caching) call: each worker warms up in its initializer, the serial
+run after one warm-up variant, so the figure is the steady-state efficiency a
+long sweep sees; the start-up cost of the pool is printed separately.
+
+    python benchmarks/sweep.py [--variants 1000] [--workers 2] [--chunk 25]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+
+def variants(n: int) -> list[dict]:
+    """``n`` seed-rig overrides on a deterministic grid (reproducible sweep)."""
+    rng = np.random.default_rng(1000)
+    out = []
+    for _ in range(n):
+        out.append(dict(supply_area=float(20e-6 * rng.uniform(0.7, 1.3)),
+                        exhaust_area=float(30e-6 * rng.uniform(0.7, 1.3)),
+                        supply_pressure=float(rng.uniform(700e3, 1000e3))))
+    return out
+
+
+def one(overrides: dict) -> tuple[float, float]:
+    """Full apply of one variant: final chamber pressure [Pa] and 90 % rise time [s]."""
+    from layouts import seed_rig
+
+    res = seed_rig.run("full-apply", **overrides)
+    p = res["chamber.p"]
+    p0, p1 = p[0], p[-1]
+    t90 = float(res.time[np.argmax(p >= p0 + 0.9 * (p1 - p0))])
+    return float(p1), t90
+
+
+def chunk(batch: list[dict]) -> list[tuple[float, float]]:
+    return [one(o) for o in batch]
+
+
+def _warm():
+    one({})
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--variants", type=int, default=1000)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--chunk", type=int, default=25)
+    args = ap.parse_args(argv)
+    vs = variants(args.variants)
+    batches = [vs[i:i + args.chunk] for i in range(0, len(vs), args.chunk)]
+
+    _warm()
+    load0 = os.getloadavg()[0]
+    t = time.perf_counter()
+    serial = [r for b in batches for r in chunk(b)]
+    t_serial = time.perf_counter() - t
+
+    t = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.workers, initializer=_warm) as pool:
+        # start-up: spawn the workers and let each warm up before timing
+        list(pool.map(_warm_probe, range(args.workers)))
+        t_start = time.perf_counter() - t
+        t = time.perf_counter()
+        parallel = [r for rs in pool.map(chunk, batches) for r in rs]
+        t_par = time.perf_counter() - t
+    load1 = os.getloadavg()[0]
+    same = serial == parallel
+    row = {
+        "variants": args.variants,
+        "workers": args.workers,
+        "serial_s": t_serial,
+        "parallel_s": t_par,
+        "pool_startup_s": t_start,
+        "variants_per_s_parallel": args.variants / t_par,
+        "ms_per_variant_serial": t_serial / args.variants * 1e3,
+        "speedup": t_serial / t_par,
+        "efficiency": t_serial / (args.workers * t_par),
+        "identical_results": same,
+        "load_1min_before": load0,
+        "load_1min_after": load1,
+    }
+    print(f"sweep benchmark: {args.variants} seed-rig full applies, {args.workers} workers, "
+          f"{platform.machine()}, python {platform.python_version()}")
+    for k, v in row.items():
+        print(f"  {k:<26}{v:>14.4g}" if not isinstance(v, bool) else f"  {k:<26}{str(v):>14}")
+    print(json.dumps({"benchmark": "sweep", **row}))
+    if not same:
+        raise SystemExit("serial and parallel sweeps differ")
+
+
+def _warm_probe(_):
+    time.sleep(0.2)  # long enough that every worker takes one probe
+    return os.getpid()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,313 @@
+"""Compiled whole-network right-hand side for networks of the basic components.
+
+When every kernel group of a network is one of the component types below
+(with the options listed), :class:`netsim.assembly.Assembly` evaluates the
+single-point right-hand side (the one the integrator calls) with ONE call of
+the numba function :func:`rhs` instead of the numpy kernels: the component
+equations are the same, written per instance as scalar code (the gas
+functions are the scalar bodies of :mod:`netsim._fast`, the chamber's
+push-rod force is :func:`components._fast.chamber_acceleration_scalar`), in
+the same order of operations, so the result equals the numpy kernels' to
+rounding (``tests/test_fast_path.py``). Batched evaluations (colored
+Jacobians, stored outputs, linearizations) stay on the numpy kernels.
+
+========================  =====  ==============================================
+component                 kind   compiled when
+========================  =====  ==============================================
+``Atmosphere``            0      always
+``Supply``                1      always
+``Reservoir``             2      any ``thermal``
+``Orifice``               3      ``discharge="constant"``
+``Modulator``             4      always (three-state)
+``BrakeChamber``          5      any ``thermal``
+========================  =====  ==============================================
+
+The protocol (``netsim.assembly``): a component class's ``compiled(g)``
+returns ``(backend, kind, Q)`` with this module as ``backend``, the kind
+number and the group's parameters as a ``(n_params, n)`` array in the order
+the kernel reads them, or ``None`` when the group's options are not
+compiled; the engine then calls :func:`make_rhs` with the layout table.
+:func:`rhs` is compiled once and cached on disk (``cache=True``); it does
+not depend on the network, which is data (the table), so a new circuit or a
+new parameter variant costs no compilation.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
+from netsim.gas import CP_AIR, GAMMA, R_AIR
+
+from ._fast import chamber_acceleration_scalar
+
+ATMOSPHERE, SUPPLY, RESERVOIR, ORIFICE, MODULATOR, CHAMBER = range(6)
+_MODES = {"isothermal": 0.0, "isentropic": 1.0, "adiabatic": 2.0}
+
+
+# ----------------------------------------------------------------- scalar physics
+@numba.njit(cache=True, inline="always")
+def _orifice_flow(p1, T1, p2, T2, cda, b_lam):
+    """netsim.gas.orifice_flow for one orifice: (mdot, H) from 1 to 2."""
+    Tu = upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
+    m = orifice_mass_flow_scalar(p1, Tu, p2, Tu, cda, b_lam)
+    return m, CP_AIR * Tu * m
+
+
+@numba.njit(cache=True, inline="always")
+def _pressure_rate(mode, p, T, V, dVdt, mdot, H):
+    """netsim.gas.volume_pressure_rate (mode 0 isothermal, 1 isentropic, 2 adiabatic)."""
+    if mode == 2.0:
+        return ((GAMMA - 1.0) * H - GAMMA * p * dVdt) / V
+    if mode == 1.0:
+        return GAMMA * (R_AIR * T * mdot - p * dVdt) / V
+    return (R_AIR * T * mdot - p * dVdt) / V
+
+
+@numba.njit(cache=True, inline="always")
+def _temperature(mode, p, m, V, p0, T0):
+    """Reservoir._T / BrakeChamber._T."""
+    if mode == 0.0:
+        return T0
+    if mode == 1.0:
+        return isentropic_temperature_scalar(p, p0, T0)
+    return (p if p > 1.0 else 1.0) * V / ((m if m > 1e-300 else 1e-300) * R_AIR)
+
+
+# ----------------------------------------------------------------- kernels by kind
+# X (n_states, n), U (n_inputs, n), Q (n_params, n); P, T, M, H (n_ports, n) in
+# the component's port order (for node_state: its volume ports only; for
+# port_flows' outputs: its flow ports only); D (n_states, n).
+@numba.njit(cache=True)
+def _node(kind, X, U, Q, P, T):
+    n = P.shape[1]
+    for i in range(n):
+        if kind == ATMOSPHERE:
+            P[0, i] = Q[0, i]
+            T[0, i] = Q[1, i]
+        elif kind == SUPPLY:
+            P[0, i] = U[0, i]
+            T[0, i] = Q[0, i]
+        elif kind == RESERVOIR:
+            mode = Q[3, i]
+            m = X[1, i] if mode == 2.0 else 0.0
+            P[0, i] = X[0, i]
+            T[0, i] = _temperature(mode, X[0, i], m, Q[0, i], Q[1, i], Q[2, i])
+        elif kind == CHAMBER:
+            mode = Q[17, i]
+            k = 1 if mode == 2.0 else 0
+            m = X[1, i] if mode == 2.0 else 0.0
+            V = Q[1, i] + Q[0, i] * X[1 + k, i]
+            P[0, i] = X[0, i]
+            T[0, i] = _temperature(mode, X[0, i], m, V, Q[15, i], Q[16, i])
+
+
+@numba.njit(cache=True)
+def _flows(kind, X, U, Q, P, T, M, H):
+    n = P.shape[1]
+    for i in range(n):
+        if kind == ORIFICE:
+            cda = Q[1, i] * (Q[0, i] * U[0, i])
+            m, h = _orifice_flow(P[0, i], T[0, i], P[1, i], T[1, i], cda, Q[2, i])
+            M[0, i], M[1, i] = m, -m
+            H[0, i], H[1, i] = h, -h
+        elif kind == MODULATOR:
+            cmd = U[0, i]
+            a_b = Q[2, i] * Q[0, i] if cmd > 0.5 else 0.0
+            a_e = Q[2, i] * Q[1, i] if cmd < -0.5 else 0.0
+            m1, h1 = _orifice_flow(P[0, i], T[0, i], P[1, i], T[1, i], a_b, Q[3, i])
+            m2, h2 = _orifice_flow(P[1, i], T[1, i], P[2, i], T[2, i], a_e, Q[3, i])
+            M[0, i], M[1, i], M[2, i] = m1, m2 - m1, -m2
+            H[0, i], H[1, i], H[2, i] = h1, h2 - h1, -h2
+
+
+@numba.njit(cache=True)
+def _derivatives(kind, X, U, Q, P, T, M, H, D):
+    n = X.shape[1]
+    for i in range(n):
+        if kind == RESERVOIR:
+            mode = Q[3, i]
+            D[0, i] = _pressure_rate(mode, X[0, i], T[0, i], Q[0, i], 0.0, M[0, i], H[0, i])
+            if mode == 2.0:
+                D[1, i] = M[0, i]
+        elif kind == CHAMBER:
+            mode = Q[17, i]
+            k = 1 if mode == 2.0 else 0
+            p, pos, vel = X[0, i], X[1 + k, i], X[2 + k, i]
+            area = Q[0, i]
+            V = Q[1, i] + area * pos
+            D[0, i] = _pressure_rate(mode, p, T[0, i], V, area * vel, M[0, i], H[0, i])
+            if k:
+                D[1, i] = M[0, i]
+            D[1 + k, i] = vel
+            # area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous, mass, coulomb, v_s, tau_s
+            D[2 + k, i] = chamber_acceleration_scalar(
+                p, pos, vel, area, Q[14, i], Q[5, i], Q[4, i], Q[9, i], Q[8, i], Q[2, i], Q[10, i], Q[11, i],
+                Q[6, i], Q[3, i], Q[7, i], Q[12, i], Q[13, i])
+
+
+@numba.njit(cache=True, inline="always")
+def _mat(a, off, rows, n):
+    out = np.empty((rows, n))
+    for r in range(rows):
+        for i in range(n):
+            out[r, i] = a[off + r * n + i]
+    return out
+
+
+# table columns (one row per kernel group), see netsim.assembly.Assembly._compiled_rhs
+_KIND, _SO, _NS, _N, _UO, _NU, _VLO, _NVOL, _PLO, _NP, _FLO, _NF, _PKO, _QO, _NQ = range(15)
+
+
+@numba.njit(cache=True)
+def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
+    """dx/dt of the whole network at one point (writes ``dx``)."""
+    G = tab.shape[0]
+    Pn = np.empty(n_nodes)
+    Tn = np.empty(n_nodes)
+    for gi in range(G):
+        nvol = tab[gi, _NVOL]
+        if nvol == 0:
+            continue
+        n = tab[gi, _N]
+        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        Pv = np.empty((nvol, n))
+        Tv = np.empty((nvol, n))
+        _node(tab[gi, _KIND], X, U, Q, Pv, Tv)
+        lo = tab[gi, _VLO]
+        for j in range(nvol):
+            for i in range(n):
+                Pn[lo + j * n + i] = Pv[j, i]
+                Tn[lo + j * n + i] = Tv[j, i]
+    ng = gather.size
+    Pg = np.empty(ng)
+    Tg = np.empty(ng)
+    for k in range(ng):
+        Pg[k] = Pn[gather[k]]
+        Tg[k] = Tn[gather[k]]
+    nfp = flow_nodes.size
+    mf = np.empty(nfp)
+    hf = np.empty(nfp)
+    for gi in range(G):
+        nf = tab[gi, _NF]
+        if nf == 0:
+            continue
+        n = tab[gi, _N]
+        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
+        T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+        Mo = np.empty((nf, n))
+        Ho = np.empty((nf, n))
+        _flows(tab[gi, _KIND], X, U, Q, P, T, Mo, Ho)
+        lo = tab[gi, _FLO]
+        for j in range(nf):
+            for i in range(n):
+                mf[lo + j * n + i] = Mo[j, i]
+                hf[lo + j * n + i] = Ho[j, i]
+    # net inflow into each node = minus the flows into the flow elements, summed
+    # in flow-port order (as the numpy path's bincount)
+    mn = np.zeros(n_nodes)
+    hn = np.zeros(n_nodes)
+    for k in range(nfp):
+        mn[flow_nodes[k]] -= mf[k]
+        hn[flow_nodes[k]] -= hf[k]
+    for gi in range(G):
+        ns = tab[gi, _NS]
+        if ns == 0:
+            continue
+        n = tab[gi, _N]
+        X = _mat(x, tab[gi, _SO], ns, n)
+        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        npo = tab[gi, _NP]
+        P = _mat(Pg, tab[gi, _PLO], npo, n)
+        T = _mat(Tg, tab[gi, _PLO], npo, n)
+        M = np.empty((npo, n))
+        H = np.empty((npo, n))
+        jv = 0
+        jf = 0
+        for j in range(npo):
+            if port_is_flow[tab[gi, _PKO] + j]:
+                base = tab[gi, _FLO] + jf * n
+                for i in range(n):
+                    M[j, i] = mf[base + i]
+                    H[j, i] = hf[base + i]
+                jf += 1
+            else:
+                base = tab[gi, _VLO] + jv * n
+                for i in range(n):
+                    M[j, i] = mn[base + i]
+                    H[j, i] = hn[base + i]
+                jv += 1
+        D = np.empty((ns, n))
+        _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, D)
+        so = tab[gi, _SO]
+        for k in range(ns):
+            for i in range(n):
+                dx[so + k * n + i] = D[k, i]
+
+
+def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
+    """``f(x, u) -> dx`` calling :func:`rhs` on the given layout."""
+    tab = np.ascontiguousarray(tab, dtype=np.int64)
+    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    gather = np.ascontiguousarray(gather, dtype=np.int64)
+    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    n_nodes = int(n_nodes)
+
+    def f(x, u):
+        dx = np.empty(n_states)
+        rhs(np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64), dx, tab,
+            port_is_flow, q, gather, flow_nodes, n_nodes)
+        return dx
+
+    return f
+
+
+# ----------------------------------------------------------------- per-class specs
+def _q(g, names, mode=None):
+    rows = [np.broadcast_to(np.asarray(g.p[k], dtype=float), (g.n,)) for k in names]
+    if mode is not None:
+        rows.append(np.full(g.n, _MODES[mode]))
+    return np.array(rows, dtype=float).reshape(len(rows), g.n)
+
+
+def _me():
+    import sys
+
+    return sys.modules[__name__]
+
+
+def atmosphere(g):
+    return _me(), ATMOSPHERE, _q(g, ("pressure", "temperature"))
+
+
+def supply(g):
+    return _me(), SUPPLY, _q(g, ("temperature",))
+
+
+def reservoir(g):
+    return _me(), RESERVOIR, _q(g, ("volume", "pressure", "temperature"), g.opt.thermal)
+
+
+def orifice(g):
+    if g.opt.discharge != "constant":
+        return None
+    return _me(), ORIFICE, _q(g, ("area", "cd", "b_lam"))
+
+
+def modulator(g):
+    return _me(), MODULATOR, _q(g, ("supply_area", "exhaust_area", "cd", "b_lam"))
+
+
+def chamber(g):
+    return _me(), CHAMBER, _q(g, ("area", "dead_volume", "stroke", "mass", "spring_rate", "spring_preload",
+                                  "viscous", "coulomb", "contact_stroke", "load_stiffness", "stop_stiffness",
+                                  "stop_damping", "stick_velocity", "stick_time", "p_atm", "pressure",
+                                  "temperature"), g.opt.thermal)
