@@ -2,7 +2,10 @@
 
 Prints, for each N, the cost of one right-hand-side call and the wall time per
 simulated second of a full apply (the chamber filled from atmosphere by a
-951 kPa, 20 L tank), as a table and as JSON.
+951 kPa, 20 L tank), with the compiled whole-network right-hand side
+(``components._compiled``, the default for this circuit) and with the numpy
+kernels, and the fitted exponent of the cost in N for N >= 40, as a table
+and as JSON.
 
     python benchmarks/chain.py [--n 10 40 160] [--t-end 1.0] [--repeat 3]
 """
@@ -11,10 +14,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import time
 
+import numpy as np
 
 import netsim
 from components import BrakeChamber, Orifice, Reservoir
@@ -43,14 +48,19 @@ def rhs_cost(net, calls=2000):
     asm = net.assemble()
     x, u = asm.x0.copy(), asm.u0.copy()
     asm.rhs(0.0, x, u)
-    t = time.perf_counter()
-    for _ in range(calls):
-        asm.rhs(0.0, x, u)
-    return (time.perf_counter() - t) / calls
+    best = []
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(calls // 5):
+            asm.rhs(0.0, x, u)
+        best.append((time.perf_counter() - t) / (calls // 5))
+    return min(best)
 
 
-def run(n, t_end, repeat, method):
+def run(n, t_end, repeat, method, kernels="compiled"):
     net = build_chain(n)
+    net.assemble().compiled = kernels == "compiled"
+    net.simulate(t_end=0.01, output_step=1e-3, method=method)  # warm-up: imports, numba cache
     walls = []
     for _ in range(repeat):
         net.assemble()  # cached: the timing is the integration only
@@ -62,6 +72,7 @@ def run(n, t_end, repeat, method):
         "n": n,
         "states": len(net.state_names),
         "method": method,
+        "kernels": kernels if net.assemble()._crhs is not None else "numpy",
         "rhs_us": rhs_cost(net) * 1e6,
         "wall_per_sim_s": wall / t_end,
         "nfev": int(res.stats["nfev"]),
@@ -76,16 +87,27 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--methods", nargs="+", default=["CVODE"])
+    ap.add_argument("--kernels", nargs="+", default=["compiled", "numpy"], choices=["compiled", "numpy"],
+                    help="compiled whole-network rhs (components._compiled) and/or the numpy kernels")
     args = ap.parse_args(argv)
-    rows = [run(n, args.t_end, args.repeat, m) for m in args.methods for n in args.n]
+    rows = [run(n, args.t_end, args.repeat, m, k) for k in args.kernels for m in args.methods for n in args.n]
     print(f"chain benchmark, {platform.processor() or platform.machine()}, python {platform.python_version()}, "
           f"median of {args.repeat}")
-    print(f"{'N':>5}{'states':>8}{'method':>8}{'rhs [us]':>10}{'wall/sim s [s]':>16}{'nfev':>8}{'njev':>6}"
-          f"{'final p [kPa]':>15}")
+    print(f"{'N':>5}{'states':>8}{'method':>8}{'kernels':>10}{'rhs [us]':>10}{'wall/sim s [s]':>16}{'nfev':>8}"
+          f"{'njev':>6}{'final p [kPa]':>15}")
     for r in rows:
-        print(f"{r['n']:>5}{r['states']:>8}{r['method']:>8}{r['rhs_us']:>10.1f}{r['wall_per_sim_s']:>16.4f}"
-              f"{r['nfev']:>8}{r['njev']:>6}{r['final_chamber_p'] / 1e3:>15.3f}")
-    print(json.dumps({"benchmark": "chain", "rows": rows}))
+        print(f"{r['n']:>5}{r['states']:>8}{r['method']:>8}{r['kernels']:>10}{r['rhs_us']:>10.1f}"
+              f"{r['wall_per_sim_s']:>16.4f}{r['nfev']:>8}{r['njev']:>6}{r['final_chamber_p'] / 1e3:>15.3f}")
+    scaling = {}
+    for k in args.kernels:
+        pts = [(r["n"], r["wall_per_sim_s"]) for r in rows if r["kernels"] == k and r["method"] == args.methods[0]
+               and r["n"] >= 40]
+        if len(pts) >= 2:
+            e = float(np.polyfit(np.log([p[0] for p in pts]), np.log([p[1] for p in pts]), 1)[0])
+            scaling[k] = e
+            print(f"cost exponent in N (N >= 40, {k} kernels): {e:.2f}")
+    print(json.dumps({"benchmark": "chain", "load_1min": os.getloadavg()[0], "rows": rows,
+                      "scaling_exponent": scaling}))
 
 
 if __name__ == "__main__":

@@ -261,10 +261,13 @@ def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
     flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
     n_nodes = int(n_nodes)
 
+    f64 = np.float64
+
     def f(x, u):
         dx = np.empty(n_states)
-        rhs(np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(u, dtype=np.float64), dx, tab,
-            port_is_flow, q, gather, flow_nodes, n_nodes)
+        if not (x.dtype == f64 and u.dtype == f64 and x.flags.c_contiguous and u.flags.c_contiguous):
+            x, u = np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(u, dtype=f64)
+        rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
         return dx
 
     return f

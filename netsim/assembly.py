@@ -193,6 +193,7 @@ class Assembly:
         self.jac_sparsity = self._sparsity()
         self._plan = self._make_plan()
         self.nfev = 0
+        self._crhs = False  # the compiled rhs: False = not tried yet, None = not available
 
     def _make_plan(self):
         """Everything :meth:`evaluate` needs per group, as slices and index
@@ -318,14 +319,23 @@ class Assembly:
         # each input's slots are contiguous (assigned component by component): views, no copies
         return {name: u[..., sl] for name, sl in g.input_slices.items()}
 
-    def evaluate(self, x: np.ndarray, u: np.ndarray, want_outputs: bool = False):
+    def evaluate(self, x: np.ndarray, u: np.ndarray, want_outputs: bool = False, derivatives: bool = True):
         """One evaluation of all kernels.
 
         ``x`` is ``(n_states,)`` or ``(n_times, n_states)``, ``u`` matching.
-        Returns ``dx`` and, with ``want_outputs``, a dict of every variable.
+        Returns ``dx`` and, with ``want_outputs``, a dict of every variable;
+        with ``derivatives=False`` (outputs only) ``dx`` is None and the
+        ``derivatives`` kernels are not run.
         """
         if x.ndim == 1 and not want_outputs:
             return self._evaluate1(x, u)
+        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64:
+            c = self._crhs
+            if c is False:
+                c = self._crhs = self._compiled_rhs()
+            if c is not None:  # a few points (a colored Jacobian's columns): the compiled rhs point by point
+                u = np.broadcast_to(u, x.shape[:-1] + u.shape[-1:])
+                return np.array([c(x[k], u[k]) for k in range(x.shape[0])]).reshape(x.shape)
         lead = x.shape[:-1]
         Pn = np.empty(lead + (self.n_nodes,))
         Tn = np.empty(lead + (self.n_nodes,))
@@ -362,12 +372,12 @@ class Assembly:
         dx = np.empty(x.shape)
         outputs = {} if want_outputs else None
         for i, (g, cls, states, _, _, _, _, net, (o, ns, n)) in enumerate(plan):
-            if not states and not want_outputs:
+            if not (states and derivatives) and not want_outputs:
                 continue
             P, T = PT[i]
             m = {k: (mflow if is_flow else mn)[..., sl] for k, sl, is_flow in net}
             H = {k: (hflow if is_flow else hn)[..., sl] for k, sl, is_flow in net}
-            if states:
+            if states and derivatives:
                 d = cls.derivatives(g, xs[i], us[i], P, T, m, H)
                 if isinstance(d, np.ndarray):  # one (..., n_states, n) block (state-major)
                     dx[..., o: o + ns * n].reshape(lead + (ns, n))[...] = d
@@ -377,11 +387,14 @@ class Assembly:
             if want_outputs:
                 vals = cls.outputs(g, xs[i], us[i], P, T, m, H)
                 for vname, arr in vals.items():
-                    arr = np.broadcast_to(arr, lead + (g.n,))
+                    # one copy, instance axis first: each component's values are a contiguous row
+                    rows = np.ascontiguousarray(np.moveaxis(np.broadcast_to(arr, lead + (g.n,)), -1, 0), dtype=float)
                     for j, c in enumerate(g.components):
                         full = f"{c.name}.{vname}"
                         if full not in self.state_index:
-                            outputs[full] = np.array(arr[..., j])
+                            outputs[full] = rows[j]
+        if not derivatives:
+            dx = None
         return (dx, outputs) if want_outputs else dx
 
     def _single(self):
@@ -461,7 +474,7 @@ class Assembly:
         """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`
         (or by the compiled whole-network kernel, :meth:`_compiled_rhs`)."""
         if self.compiled:
-            c = getattr(self, "_crhs", False)
+            c = self._crhs
             if c is False:
                 c = self._crhs = self._compiled_rhs()
             if c is not None:
@@ -499,6 +512,9 @@ class Assembly:
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt at time ``t`` for state ``x`` and input vector ``u``."""
         self.nfev += 1
+        c = self._crhs
+        if c is not None and c is not False and self.compiled and x.ndim == 1:
+            return c(x, u)  # the compiled whole-network kernel, without the dispatch of evaluate
         return self.evaluate(x, u)
 
     def initial(self, initial=None) -> np.ndarray:

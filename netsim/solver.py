@@ -56,7 +56,7 @@ def _check_levels(asm, name, sig):
 def _checked_rhs(asm, t, y, u, where):
     dx = asm.rhs(t, y, u)
     where[0] = t
-    if not np.isfinite(dx).all():
+    if not math.isfinite(dx.sum()) and not np.isfinite(dx).all():  # a finite sum: all finite (cheaper)
         raise SolverError(
             f"network {asm.network.name!r}: non-finite derivative at t = {t:.6g} s; {_diagnose(asm, t, y, u)}")
     return dx
@@ -116,6 +116,14 @@ class _Segment:
     def __init__(self, t, y, success, message, nfev, njev=0, nlu=0):
         self.t, self.y, self.success, self.message = t, y, success, message
         self.nfev, self.njev, self.nlu = nfev, njev, nlu
+
+
+def _cached(asm, key, make):
+    """``make(asm)``, computed once per assembly (it depends only on its structure)."""
+    cache = asm.__dict__.setdefault("_solver_cache", {})
+    if key not in cache:
+        cache[key] = make(asm)
+    return cache[key]
 
 
 def _band_order(asm):
@@ -189,7 +197,9 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             import sksundae
         except ImportError:  # pragma: no cover - a declared dependency
             raise InputError("method='CVODE' needs scikit-sundae (pip install scikit-sundae)") from None
-        perm, bw = _band_order(asm) if n else (np.arange(n), 0)
+        perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
+        if n <= 16:  # dense: the ordering only matters for band/sparse solvers
+            perm = np.arange(n)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(n)
         opts = dict(rtol=rtol, atol=atol_vec[perm], max_num_steps=200000, max_step=0.0 if not np.isfinite(max_step) else max_step)
@@ -202,11 +212,15 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             opts.update(linsolver="sparse", sparsity=S)
         box = {}
 
-        def rhsfn(t, y, yp):
-            yp[:] = box["fun"](t, y[inv])[perm]
+        if n <= 16:
+            def rhsfn(t, y, yp):
+                yp[:] = box["fun"](t, y)
+        else:
+            def rhsfn(t, y, yp):
+                yp[:] = box["fun"](t, y[inv])[perm]
 
         if n > 16 and opts["linsolver"] == "band":
-            colored = _ColoredJacobian(asm)
+            colored = _cached(asm, "colored_jacobian", _ColoredJacobian)
 
             def jacfn(t, y, yp, JJ):
                 J = colored(y[inv], yp[inv], box["fun"].inputs(t))
@@ -357,7 +371,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     for n, s in sigs.items():
         U[:, asm.input_index[n]] = s.evaluate(time)
     with np.errstate(all="ignore"):
-        _, outs = asm.evaluate(X, U, want_outputs=True)
+        _, outs = asm.evaluate(X, U, want_outputs=True, derivatives=False)
     data = {name: X[:, i] for i, name in enumerate(asm.state_names)}
     data.update(outs)
     for i, name in enumerate(asm.input_names):
