@@ -19,10 +19,12 @@ demo: $(STAMP)  ## seed rig full apply: prints a summary, writes out/full-apply.
 test: $(STAMP)  ## the test suite
 	$(BIN)/python -m pytest
 
-bench: $(STAMP)  ## benchmarks (print tables and JSON)
-	$(BIN)/python benchmarks/chain.py
+bench: $(STAMP)  ## benchmarks (print tables and JSON; issue 6 targets, see benchmarks/RESULTS.md)
+	$(BIN)/python benchmarks/chain.py --n 10 40 160 640
 	cd benchmarks && ../$(BIN)/python chain_reference.py
 	$(BIN)/python benchmarks/bobtail.py
+	$(BIN)/python benchmarks/abs_cycling.py
+	$(BIN)/python benchmarks/sweep.py
 
 clean:
 	rm -rf $(VENV) out

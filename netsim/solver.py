@@ -198,8 +198,6 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
         except ImportError:  # pragma: no cover - a declared dependency
             raise InputError("method='CVODE' needs scikit-sundae (pip install scikit-sundae)") from None
         perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
-        if n <= 16:  # dense: the ordering only matters for band/sparse solvers
-            perm = np.arange(n)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(n)
         opts = dict(rtol=rtol, atol=atol_vec[perm], max_num_steps=200000, max_step=0.0 if not np.isfinite(max_step) else max_step)
@@ -212,7 +210,7 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             opts.update(linsolver="sparse", sparsity=S)
         box = {}
 
-        if n <= 16:
+        if np.array_equal(perm, np.arange(n)):  # no reordering: no copies
             def rhsfn(t, y, yp):
                 yp[:] = box["fun"](t, y)
         else:
