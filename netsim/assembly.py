@@ -445,6 +445,8 @@ class Assembly:
         offset in ``port_is_flow``, offset in the flat parameters, parameter
         rows (all slices state-/port-major, instance fastest).
         """
+        if not all(callable(getattr(g.cls, "compiled", None)) for g in self.groups):
+            return None
         specs = []
         for g in self.groups:
             f = getattr(g.cls, "compiled", None)
