@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 _F8 = "float64("
 
@@ -134,3 +135,47 @@ stop_force = _plain(stop_force)
 seat_area = _plain(seat_area)
 smooth_opening = _plain(smooth_opening)
 chamber_acceleration = _plain(chamber_acceleration)
+
+
+@numba.njit(cache=True)
+def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot, f0, f1, damped, turbulent,
+               p_floor, blasius_cross, out):
+    """Derivatives of the lumped line ladder (:meth:`components.line.Line.derivatives`),
+    in the numpy kernel's order of operations.
+
+    ``p``, ``T`` (B, n, N) node pressures and temperatures; ``F`` (B, n, N+1)
+    face mass flows; ``Pa``, ``Pb``, ``Ta``, ``Tb`` (B, n) the end nodes;
+    ``V`` (n, N); ``tau_d``, ``re_per_mdot`` (n,); ``A_ell``, ``r_lam`` (n, nf)
+    for the state faces ``f0 .. f1-1``. Writes ``out`` (B, n, N + nf): dp/dt of
+    the nodes, then dmdot/dt of the state faces.
+    """
+    B, n, N = p.shape
+    dp = np.empty(N)
+    for b in range(B):
+        for i in range(n):
+            for j in range(N):
+                dp[j] = kR * T[b, i, j] * (F[b, i, j] - F[b, i, j + 1]) / V[i, j]
+                out[b, i, j] = dp[j]
+            for jj in range(f0, f1):
+                # extended nodes: 0 = end a, 1..N = p0..p{N-1}, N+1 = end b
+                if jj == 0:
+                    pl, Tl = Pa[b, i], Ta[b, i]
+                    ql = pl
+                else:
+                    pl, Tl = p[b, i, jj - 1], T[b, i, jj - 1]
+                    ql = pl + tau_d[i] * dp[jj - 1] if damped else pl
+                if jj == N:
+                    pr, Tr = Pb[b, i], Tb[b, i]
+                    qr = pr
+                else:
+                    pr, Tr = p[b, i, jj], T[b, i, jj]
+                    qr = pr + tau_d[i] * dp[jj] if damped else pr
+                rho = (0.5 / 287.05) * ((pl if pl > p_floor else p_floor) / Tl
+                                        + (pr if pr > p_floor else p_floor) / Tr)
+                k = jj - f0
+                mdot = F[b, i, jj]
+                fr = r_lam[i, k] * mdot / rho
+                if turbulent:
+                    re = abs(mdot) * re_per_mdot[i]
+                    fr = fr * math.sqrt(1.0 + (re ** 0.75 / blasius_cross) ** 2)
+                out[b, i, N + k] = A_ell[i, k] * (ql - qr - fr)

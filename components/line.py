@@ -48,6 +48,8 @@ import numpy as np
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
 from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_flow)
 from netsim._fast import isentropic_temperature
+
+from ._fast import line_rates
 from netsim.units import INCH
 
 __all__ = ["Line", "LineParams", "HOSE_BORE", "MAX_SEGMENTS", "POINTS_PER_WAVELENGTH"]
@@ -479,11 +481,12 @@ class Line(Component):
         q["A_ell"] = q.A[:, None] / ell
         q["r_lam"] = 128.0 * q.viscosity[:, None] * ell / (np.pi * q.bore[:, None] ** 4)
         q["re_per_mdot"] = 4.0 / (np.pi * q.bore * q.viscosity)
-        q["A_ell_f"] = q.A_ell[:, g.opt.face_slice]
-        q["r_lam_f"] = q.r_lam[:, g.opt.face_slice]
+        q["A_ell_f"] = np.ascontiguousarray(q.A_ell[:, g.opt.face_slice])
+        q["r_lam_f"] = np.ascontiguousarray(q.r_lam[:, g.opt.face_slice])
         g.opt["k"] = GAMMA if g.opt.thermal == "isentropic" else 1.0
         q["tau_d"] = q.damping * h / np.array([c.wave_speed for c in g.components])
         g.opt["damped"] = bool(np.any(q.tau_d > 0.0))
+        g.opt["compiled_rates"] = True  # False: the numpy derivatives (kept as the reference)
 
     @staticmethod
     def _block(x, start, names):
@@ -589,6 +592,8 @@ class Line(Component):
         q = g.p
         p, Tn = cls._nodes(g, x)
         F = cls._face_flows(g, x, m)
+        if g.opt.compiled_rates:
+            return cls._rates_compiled(g, p, Tn, F, P, T)
         dp = g.opt.k * R_AIR * Tn * (F[..., :-1] - F[..., 1:]) / q.V
         # momentum of the state faces (a contiguous range j0..j1 of faces 0..N):
         # face j sits between extended node j-1 and j, where the extended nodes
@@ -609,6 +614,30 @@ class Line(Component):
         dF = q.A_ell_f * (pe[..., fs] - pe[..., fs1] - cls.friction(g, Ff, rho, q.r_lam_f))
         # all derivatives as one state-major block (..., n_states, n_inst)
         return np.concatenate([dp, dF], axis=-1).swapaxes(-1, -2)
+
+    @classmethod
+    def _rates_compiled(cls, g, p, Tn, F, P, T):
+        """The lumped derivatives by :func:`components._fast.line_rates` (one
+        compiled call instead of about twenty numpy operations; same result
+        to rounding, ``tests/test_fast_path.py``)."""
+        q = g.p
+        lead = p.shape[:-2]
+        n, N = p.shape[-2:]
+        fs = g.opt.face_slice
+        nf = fs.stop - fs.start
+
+        # fresh C-contiguous float arrays: one compiled signature for every layout of the inputs
+        def b3(a):
+            return np.array(np.broadcast_to(a, lead + a.shape[-2:]).reshape((-1,) + a.shape[-2:]), order="C")
+
+        def b2(a):
+            return np.array(np.broadcast_to(a, lead + (n,)).reshape(-1, n), order="C")
+
+        out = np.empty((int(np.prod(lead, dtype=np.int64)), n, N + nf))
+        line_rates(b3(p), b3(Tn), b3(F), b2(P["a"]), b2(P["b"]), b2(T["a"]), b2(T["b"]), g.opt.k * R_AIR,
+                   q.V, q.tau_d, q.A_ell_f, q.r_lam_f, q.re_per_mdot, fs.start, fs.stop, g.opt.damped,
+                   bool(g.opt.turbulent), _P_FLOOR, _BLASIUS_CROSS, out)
+        return out.reshape(lead + (n, N + nf)).swapaxes(-1, -2)
 
     @classmethod
     def outputs(cls, g, x, u, P, T, m, H):
