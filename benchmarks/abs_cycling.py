@@ -7,7 +7,9 @@ commands, i.e. 500 exact switching times at which the integration restarts.
 Prints, as a table and as JSON, the wall time per simulated second (median of
 ``--repeat`` runs), the real-time factor, the segments, right-hand-side calls
 and Jacobians, and the chamber pressure band of the cycling (a check that the
-run does what it says: the pressure saw-tooths between the hold levels).
+run does what it says: the pressure saw-tooths between the hold levels), the
+wall time per rhs call all-in, and the floor: the same CVODE's cost per call
+on a trivial right-hand side of the same size.
 
     python benchmarks/abs_cycling.py [--t-end 10] [--step 0.02] [--repeat 5]
 """
@@ -33,6 +35,25 @@ def abs_schedule(t_end: float, step: float) -> Schedule:
     return Schedule([(i * step, (1.0, 0.0, -1.0)[i % 3]) for i in range(k)])
 
 
+def integrator_floor_us(n_states: int, repeat: int) -> float:
+    """Wall time per right-hand-side call [us] of the same CVODE (scikit-sundae,
+    dense, rtol 1e-6) on a trivial right-hand side of the same size
+    (dy/dt = -y, one numpy operation): the per-call cost of the integrator and
+    its Python callback that no right-hand side can go below."""
+    import sksundae
+
+    def f(t, y, yp):
+        np.negative(y, out=yp)
+
+    best = []
+    for _ in range(repeat):
+        solver = sksundae.cvode.CVODE(f, rtol=1e-10, atol=1e-12, linsolver="dense", max_num_steps=10**6)
+        t = time.perf_counter()
+        sol = solver.solve(np.array([0.0, 200.0]), np.ones(n_states))
+        best.append((time.perf_counter() - t) / sol.nfev * 1e6)
+    return statistics.median(best)
+
+
 def run(t_end: float, step: float, repeat: int) -> dict:
     net = seed_rig.build()
     net.assemble()
@@ -56,6 +77,8 @@ def run(t_end: float, step: float, repeat: int) -> dict:
         "realtime_factor": t_end / wall,
         "rhs_calls": int(res.stats["rhs_calls"]),
         "jacobians": int(res.stats["njev"]),
+        "us_per_rhs_call_all_in": wall / res.stats["rhs_calls"] * 1e6,
+        "integrator_floor_us_per_call": integrator_floor_us(len(net.state_names), repeat),
         "chamber_p_min_kPa": float(np.min(p[late])) / 1e3,
         "chamber_p_max_kPa": float(np.max(p[late])) / 1e3,
         "load_1min": os.getloadavg()[0],
