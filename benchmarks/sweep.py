@@ -10,7 +10,12 @@ variants; prints wall times, throughput and the parallel efficiency
 
     efficiency = T_serial / (workers * T_parallel)
 
-as a table and JSON, and checks that both runs give identical results. The
+as a table and JSON, and checks that both runs give identical results. On a
+shared machine the wall-clock efficiency also measures the other jobs, so the
+script records the CPU time of the serial run and of the workers as well:
+``cpu_share_*`` is the fraction of a core each process actually got, and
+``cpu_efficiency`` = serial CPU / total worker CPU is the efficiency of the
+parallel work itself (1.0: no overhead from the parallelization). The
 serial and parallel timings both exclude process start-up and the first
 (compiling/caching) call: each worker warms up in its initializer, the serial
 run after one warm-up variant, so the figure is the steady-state efficiency a
@@ -57,6 +62,13 @@ def chunk(batch: list[dict]) -> list[tuple[float, float]]:
     return [one(o) for o in batch]
 
 
+def chunk_cpu(batch: list[dict]) -> tuple[list[tuple[float, float]], float]:
+    """:func:`chunk` and the CPU time [s] the worker spent on it."""
+    c = time.process_time()
+    out = chunk(batch)
+    return out, time.process_time() - c
+
+
 def _warm():
     one({})
 
@@ -72,9 +84,9 @@ def main(argv=None):
 
     _warm()
     load0 = os.getloadavg()[0]
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     serial = [r for b in batches for r in chunk(b)]
-    t_serial = time.perf_counter() - t
+    t_serial, c_serial = time.perf_counter() - t, time.process_time() - c
 
     t = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.workers, initializer=_warm) as pool:
@@ -82,8 +94,10 @@ def main(argv=None):
         list(pool.map(_warm_probe, range(args.workers)))
         t_start = time.perf_counter() - t
         t = time.perf_counter()
-        parallel = [r for rs in pool.map(chunk, batches) for r in rs]
+        done = list(pool.map(chunk_cpu, batches))
         t_par = time.perf_counter() - t
+    parallel = [r for rs, _ in done for r in rs]
+    c_par = sum(c for _, c in done)
     load1 = os.getloadavg()[0]
     same = serial == parallel
     row = {
@@ -96,6 +110,11 @@ def main(argv=None):
         "ms_per_variant_serial": t_serial / args.variants * 1e3,
         "speedup": t_serial / t_par,
         "efficiency": t_serial / (args.workers * t_par),
+        "serial_cpu_s": c_serial,
+        "parallel_cpu_s": c_par,
+        "cpu_share_serial": c_serial / t_serial,
+        "cpu_share_parallel": c_par / (args.workers * t_par),
+        "cpu_efficiency": c_serial / c_par,
         "identical_results": same,
         "load_1min_before": load0,
         "load_1min_after": load1,
