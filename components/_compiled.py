@@ -34,6 +34,8 @@ new parameter variant costs no compilation.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
@@ -149,11 +151,8 @@ def _derivatives(kind, X, U, Q, P, T, M, H, D):
 
 @numba.njit(cache=True, inline="always")
 def _mat(a, off, rows, n):
-    out = np.empty((rows, n))
-    for r in range(rows):
-        for i in range(n):
-            out[r, i] = a[off + r * n + i]
-    return out
+    """``a[off : off + rows n]`` as a (rows, n) view (no copy)."""
+    return a[off: off + rows * n].reshape((rows, n))
 
 
 # table columns (one row per kernel group), see netsim.assembly.Assembly._compiled_rhs
@@ -174,14 +173,8 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
         X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
         U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
         Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-        Pv = np.empty((nvol, n))
-        Tv = np.empty((nvol, n))
-        _node(tab[gi, _KIND], X, U, Q, Pv, Tv)
         lo = tab[gi, _VLO]
-        for j in range(nvol):
-            for i in range(n):
-                Pn[lo + j * n + i] = Pv[j, i]
-                Tn[lo + j * n + i] = Tv[j, i]
+        _node(tab[gi, _KIND], X, U, Q, _mat(Pn, lo, nvol, n), _mat(Tn, lo, nvol, n))
     ng = gather.size
     Pg = np.empty(ng)
     Tg = np.empty(ng)
@@ -201,14 +194,8 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
         Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
         P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
         T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
-        Mo = np.empty((nf, n))
-        Ho = np.empty((nf, n))
-        _flows(tab[gi, _KIND], X, U, Q, P, T, Mo, Ho)
         lo = tab[gi, _FLO]
-        for j in range(nf):
-            for i in range(n):
-                mf[lo + j * n + i] = Mo[j, i]
-                hf[lo + j * n + i] = Ho[j, i]
+        _flows(tab[gi, _KIND], X, U, Q, P, T, _mat(mf, lo, nf, n), _mat(hf, lo, nf, n))
     # net inflow into each node = minus the flows into the flow elements, summed
     # in flow-port order (as the numpy path's bincount)
     mn = np.zeros(n_nodes)
@@ -244,12 +231,7 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
                     M[j, i] = mn[base + i]
                     H[j, i] = hn[base + i]
                 jv += 1
-        D = np.empty((ns, n))
-        _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, D)
-        so = tab[gi, _SO]
-        for k in range(ns):
-            for i in range(n):
-                dx[so + k * n + i] = D[k, i]
+        _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, _mat(dx, tab[gi, _SO], ns, n))
 
 
 def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
@@ -314,3 +296,189 @@ def chamber(g):
                                   "viscous", "coulomb", "contact_stroke", "load_stiffness", "stop_stiffness",
                                   "stop_damping", "stick_velocity", "stick_time", "p_atm", "pressure",
                                   "temperature"), g.opt.thermal)
+
+
+# ----------------------------------------------------------------- compiled integrator
+JAC_REUSE = 6
+"""Accepted steps a finite-difference Jacobian is used for (1: a fresh one every step)."""
+
+@numba.njit(cache=True)
+def _lu(A, piv):
+    """In-place LU factorization with partial pivoting (small dense systems)."""
+    n = A.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > big:
+                big = abs(A[i, k])
+                p = i
+        piv[k] = p
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+        if A[k, k] == 0.0:
+            return False
+        for i in range(k + 1, n):
+            A[i, k] /= A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= A[i, k] * A[k, j]
+    return True
+
+
+@numba.njit(cache=True)
+def _lu_solve(A, piv, b):
+    n = A.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            b[k], b[p] = b[p], b[k]
+    for i in range(n):
+        for j in range(i):
+            b[i] -= A[i, j] * b[j]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, n):
+            b[i] -= A[i, j] * b[j]
+        b[i] /= A[i, i]
+
+
+@numba.njit(cache=True)
+def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes,
+                 n_nodes, max_steps, jac_reuse):
+    """One segment of the stiff Rosenbrock 2(3) method of Shampine and Reichelt
+    (MATLAB's ``ode23s``; SIAM J. Sci. Comput. 18, 1997), L-stable, on the
+    compiled right-hand side :func:`rhs` with a finite-difference Jacobian at
+    every step (steps ``sqrt(eps) max(|y_j|, scale_j)``, as the colored
+    Jacobian), error control in the weighted RMS norm with weights
+    ``atol + rtol max(|y|, |y_new|)`` (as CVODE's), steps ending exactly on each
+    output time.
+
+    Returns ``(y_out (n_out, n), status, n_rhs, n_jac, h_last)``; status 0 ok,
+    -1 too many steps, -2 step size underflow, -3 singular iteration matrix,
+    -4 non-finite derivative.
+    """
+    n = x0.size
+    n_out = t_out.size
+    Y = np.empty((n_out, n))
+    d = 1.0 / (2.0 + math.sqrt(2.0))
+    e32 = 6.0 + math.sqrt(2.0)
+    y = x0.copy()
+    t = t0
+    F0 = np.empty(n)
+    F1 = np.empty(n)
+    F2 = np.empty(n)
+    Fj = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    yn = np.empty(n)
+    yj = np.empty(n)
+    J = np.empty((n, n))
+    W = np.empty((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    nf = 0
+    nj = 0
+    rhs(y, u, F0, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    nf += 1
+    h = h0
+    steps = 0
+    io = 0
+    while io < n_out and t_out[io] <= t:  # outputs at the segment start
+        Y[io] = y
+        io += 1
+    new_jac = True
+    jac_age = 0
+    while io < n_out:
+        if steps >= max_steps:
+            return Y, -1, nf, nj, h
+        if new_jac:
+            for j in range(n):
+                dj = 1.4901161193847656e-08 * max(abs(y[j]), scale[j])
+                yj[:] = y
+                yj[j] = y[j] + dj
+                dj = yj[j] - y[j]
+                rhs(yj, u, Fj, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+                nf += 1
+                for i in range(n):
+                    J[i, j] = (Fj[i] - F0[i]) / dj
+            nj += 1
+        h = min(h, max_step, t_out[io] - t)
+        if h < 1e-14 * max(1.0, abs(t)):
+            return Y, -2, nf, nj, h
+        for i in range(n):
+            for j in range(n):
+                W[i, j] = -h * d * J[i, j]
+            W[i, i] += 1.0
+        if not _lu(W, piv):
+            h *= 0.25
+            new_jac = False
+            steps += 1
+            continue
+        k1[:] = F0
+        _lu_solve(W, piv, k1)
+        for i in range(n):
+            yn[i] = y[i] + 0.5 * h * k1[i]
+        rhs(yn, u, F1, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        for i in range(n):
+            k2[i] = F1[i] - k1[i]
+        _lu_solve(W, piv, k2)
+        for i in range(n):
+            k2[i] += k1[i]
+            yn[i] = y[i] + h * k2[i]
+        rhs(yn, u, F2, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        nf += 2
+        for i in range(n):
+            k3[i] = F2[i] - e32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i])
+        _lu_solve(W, piv, k3)
+        err = 0.0
+        finite = True
+        for i in range(n):
+            e = h / 6.0 * (k1[i] - 2.0 * k2[i] + k3[i])
+            w = atol[i] + rtol * max(abs(y[i]), abs(yn[i]))
+            err += (e / w) ** 2
+            if not (math.isfinite(yn[i]) and math.isfinite(F2[i])):
+                finite = False
+        err = math.sqrt(err / n) if finite else math.inf
+        steps += 1
+        if err <= 1.0:
+            t = t + h
+            if abs(t - t_out[io]) <= 1e-12 * max(1.0, abs(t)):
+                t = t_out[io]
+            y[:] = yn
+            F0[:] = F2
+            while io < n_out and t_out[io] <= t:
+                Y[io] = y
+                io += 1
+            fac = 5.0 if err == 0.0 else min(5.0, 0.9 * err ** (-1.0 / 3.0))
+            h = h * max(fac, 0.2)
+            jac_age += 1
+            new_jac = jac_age >= jac_reuse
+        else:
+            if not finite:
+                h *= 0.25
+            else:
+                h = h * max(0.2, 0.9 * err ** (-1.0 / 3.0))
+            new_jac = jac_age > 0  # a rejected step with an old Jacobian: refresh it
+        if new_jac:
+            jac_age = 0
+    return Y, 0, nf, nj, h
+
+
+def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
+    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last)``:
+    one segment of :func:`rosenbrock23` on the given layout, without any Python
+    per step."""
+    tab = np.ascontiguousarray(tab, dtype=np.int64)
+    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    gather = np.ascontiguousarray(gather, dtype=np.int64)
+    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+
+    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000, jac_reuse=JAC_REUSE):
+        c = np.ascontiguousarray
+        return rosenbrock23(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
+                            float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step),
+                            float(h0), tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps),
+                            int(jac_reuse))
+
+    return integrate

@@ -469,8 +469,23 @@ class Assembly:
             qs.append(Q.ravel())
             qo += Q.size
             pko += len(ports)
-        return specs[0][0].make_rhs(np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
-                                    self._gather, self._flow_nodes, self.n_nodes, self.n_states)
+        layout = (np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
+                  self._gather, self._flow_nodes, self.n_nodes, self.n_states)
+        self._compiled_layout = (specs[0][0], layout)
+        return specs[0][0].make_rhs(*layout)
+
+    def compiled_integrator(self):
+        """The compiled backend's segment integrator on this network
+        (``make_integrator`` of :mod:`components._compiled`: the whole segment
+        in compiled code), or None if the network has no compiled rhs or the
+        backend has no integrator. Used by ``simulate(method="Rosenbrock23")``."""
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        if self._crhs is None:
+            return None
+        backend, layout = self._compiled_layout
+        make = getattr(backend, "make_integrator", None)
+        return None if make is None else make(*layout)
 
     def _evaluate1(self, x, u):
         """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`

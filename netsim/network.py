@@ -254,7 +254,11 @@ class Network:
         method : str
             ``"CVODE"`` (default: SUNDIALS BDF through scikit-sundae, banded or
             sparse direct linear algebra), or scipy's ``"BDF"`` (sparse
-            finite-difference Jacobian), ``"Radau"``, ``"LSODA"``.
+            finite-difference Jacobian), ``"Radau"``, ``"LSODA"``, or
+            ``"Rosenbrock23"``: the whole segment in compiled code (stiff
+            Rosenbrock 2(3), as MATLAB's ode23s), for networks of compiled
+            components (``components._compiled``) with piecewise-constant
+            inputs; much faster for many short segments (ABS cycling).
         initial : dict, array, OperatingPoint or Result, optional
             Initial state: an array in ``state_names`` order, a dict of
             ``{"component.state": value}`` overriding the components' own, an

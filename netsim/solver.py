@@ -24,7 +24,7 @@ from .signals import as_signal
 
 __all__ = ["simulate"]
 
-_METHODS = ("CVODE", "BDF", "Radau", "LSODA")
+_METHODS = ("CVODE", "BDF", "Radau", "LSODA", "Rosenbrock23")
 
 
 def _positive(value, what, allow_zero=False):
@@ -182,6 +182,28 @@ class _ColoredJacobian:
         return J
 
 
+def _rosenbrock_integrator(asm, rtol, atol_vec, max_step):
+    """``method="Rosenbrock23"``: each segment integrated in compiled code
+    (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for networks with
+    a compiled right-hand side and piecewise-constant inputs."""
+    integ = asm.compiled_integrator()
+    if integ is None:
+        raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
+                         f"(components._compiled); {asm.network.name!r} has not")
+    messages = {-1: "too many steps", -2: "step size underflow", -3: "singular iteration matrix",
+                -4: "non-finite derivative"}
+
+    def integrate(fun, a, b, x0, t_eval):
+        Y, status, nf, nj, _ = integ(x0, fun.inputs(a), a, t_eval, rtol, atol_vec, asm.state_scale,
+                                     max_step, min(1e-6, (b - a) / 10.0))
+        asm.nfev += nf
+        ok = status == 0 and np.all(np.isfinite(Y))
+        return _Segment(np.asarray(t_eval), Y.T, ok, "ok" if ok else messages.get(status, "non-finite state"),
+                        nf, nj)
+
+    return integrate
+
+
 def _make_integrator(asm, method, rtol, atol_vec, max_step):
     """A function ``(fun, a, b, x0, t_eval) -> _Segment`` for ``method``.
 
@@ -192,6 +214,8 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
     their finite-difference Jacobian.
     """
     n = asm.n_states
+    if method == "Rosenbrock23":
+        return _rosenbrock_integrator(asm, rtol, atol_vec, max_step)
     if method == "CVODE":
         try:
             import sksundae
@@ -294,6 +318,9 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
     var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
     checked = [i for i, _ in var_idx if asm.input_specs[i].values is not None or asm.input_specs[i].bounds is not None]
+    if method == "Rosenbrock23" and var_idx:
+        raise InputError("method='Rosenbrock23' takes piecewise-constant inputs only (Constant, Step, Schedule, "
+                         f"Pulses), not {', '.join(asm.input_names[i] for i, _ in var_idx)}")
     integrator = _make_integrator(asm, method, rtol, atol * asm.state_scale, max_step)
 
     ys, ts = [], []
