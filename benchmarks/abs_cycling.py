@@ -11,7 +11,11 @@ run does what it says: the pressure saw-tooths between the hold levels), the
 wall time per rhs call all-in, and the floor: the same CVODE's cost per call
 on a trivial right-hand side of the same size.
 
-    python benchmarks/abs_cycling.py [--t-end 10] [--step 0.02] [--repeat 5]
+With ``--methods`` (default both): ``CVODE`` (the default integrator, a
+Python callback per right-hand side) and ``Rosenbrock23`` (each segment in
+compiled code, ``simulate(method="Rosenbrock23")``).
+
+    python benchmarks/abs_cycling.py [--t-end 10] [--step 0.02] [--repeat 5] [--methods CVODE Rosenbrock23]
 """
 
 from __future__ import annotations
@@ -54,20 +58,21 @@ def integrator_floor_us(n_states: int, repeat: int) -> float:
     return statistics.median(best)
 
 
-def run(t_end: float, step: float, repeat: int) -> dict:
+def run(t_end: float, step: float, repeat: int, method: str = "CVODE") -> dict:
     net = seed_rig.build()
     net.assemble()
     inputs = {"mod.command": abs_schedule(t_end, step)}
-    net.simulate(t_end=min(t_end, 0.1), output_step=1e-3, inputs=inputs)  # warm-up (numba cache, imports)
+    net.simulate(t_end=min(t_end, 0.1), output_step=1e-3, inputs=inputs, method=method)  # warm-up (numba cache)
     walls = []
     for _ in range(repeat):
         t = time.perf_counter()
-        res = net.simulate(t_end=t_end, output_step=1e-3, inputs=inputs)
+        res = net.simulate(t_end=t_end, output_step=1e-3, inputs=inputs, method=method)
         walls.append(time.perf_counter() - t)
     wall = statistics.median(walls)
     p = res["chamber.p"]
     late = res.time > 1.0  # after the first seconds the cycle is periodic
     return {
+        "method": method,
         "t_end_s": t_end,
         "switch_period_s": step,
         "switching_times": len(inputs["mod.command"].breakpoints(0.0, t_end)),
@@ -78,7 +83,8 @@ def run(t_end: float, step: float, repeat: int) -> dict:
         "rhs_calls": int(res.stats["rhs_calls"]),
         "jacobians": int(res.stats["njev"]),
         "us_per_rhs_call_all_in": wall / res.stats["rhs_calls"] * 1e6,
-        "integrator_floor_us_per_call": integrator_floor_us(len(net.state_names), repeat),
+        "integrator_floor_us_per_call": (integrator_floor_us(len(net.state_names), repeat)
+                                         if method == "CVODE" else None),
         "chamber_p_min_kPa": float(np.min(p[late])) / 1e3,
         "chamber_p_max_kPa": float(np.max(p[late])) / 1e3,
         "load_1min": os.getloadavg()[0],
@@ -90,13 +96,20 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--step", type=float, default=0.02)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--methods", nargs="+", default=["CVODE", "Rosenbrock23"])
     args = ap.parse_args(argv)
-    row = run(args.t_end, args.step, args.repeat)
+    rows = [run(args.t_end, args.step, args.repeat, m) for m in args.methods]
     print(f"ABS cycling benchmark (seed rig, build/hold/exhaust every {args.step * 1e3:g} ms), "
           f"{platform.machine()}, python {platform.python_version()}, median of {args.repeat}")
-    for k, v in row.items():
-        print(f"  {k:<24}{v:>14.4g}")
-    print(json.dumps({"benchmark": "abs_cycling", **row}))
+    print(f"  {'':<30}" + "".join(f"{r['method']:>14}" for r in rows))
+    for k in rows[0]:
+        if k == "method":
+            continue
+        print(f"  {k:<30}" + "".join(f"{r[k]:>14.4g}" if r[k] is not None else f"{'-':>14}" for r in rows))
+    p_ref = rows[0]["chamber_p_max_kPa"]
+    diff = max(abs(r["chamber_p_max_kPa"] - p_ref) for r in rows)
+    print(f"  largest difference of the cycle's peak pressure between the methods: {diff * 1e3:.1f} Pa")
+    print(json.dumps({"benchmark": "abs_cycling", "rows": rows}))
 
 
 if __name__ == "__main__":
