@@ -70,7 +70,7 @@ def run(t_end: float, step: float, repeat: int, method: str = "CVODE") -> dict:
         walls.append(time.perf_counter() - t)
     wall = statistics.median(walls)
     p = res["chamber.p"]
-    late = res.time > 1.0  # after the first seconds the cycle is periodic
+    late = res.time > min(1.0, 0.5 * t_end)  # after the first second the cycle is periodic
     return {
         "method": method,
         "t_end_s": t_end,
