@@ -21,7 +21,7 @@ serial and parallel timings both exclude process start-up and the first
 run after one warm-up variant, so the figure is the steady-state efficiency a
 long sweep sees; the start-up cost of the pool is printed separately.
 
-    python benchmarks/sweep.py [--variants 1000] [--workers 2] [--chunk 25]
+    python benchmarks/sweep.py [--variants 1000] [--workers 2] [--chunk 25] [--method CVODE|Rosenbrock23]
 """
 
 from __future__ import annotations
@@ -47,30 +47,36 @@ def variants(n: int) -> list[dict]:
     return out
 
 
-def one(overrides: dict) -> tuple[float, float]:
+METHOD = "CVODE"
+
+
+def one(overrides: dict, method: str | None = None) -> tuple[float, float]:
     """Full apply of one variant: final chamber pressure [Pa] and 90 % rise time [s]."""
     from layouts import seed_rig
 
-    res = seed_rig.run("full-apply", **overrides)
+    sc = seed_rig.SCENARIOS["full-apply"]
+    net = seed_rig.build(**overrides)
+    res = net.simulate(t_end=sc["t_end"], output_step=1e-3, inputs=sc["inputs"], method=method or METHOD)
     p = res["chamber.p"]
     p0, p1 = p[0], p[-1]
     t90 = float(res.time[np.argmax(p >= p0 + 0.9 * (p1 - p0))])
     return float(p1), t90
 
 
-def chunk(batch: list[dict]) -> list[tuple[float, float]]:
-    return [one(o) for o in batch]
+def chunk(batch: list[dict], method: str | None = None) -> list[tuple[float, float]]:
+    return [one(o, method) for o in batch]
 
 
-def chunk_cpu(batch: list[dict]) -> tuple[list[tuple[float, float]], float]:
-    """:func:`chunk` and the CPU time [s] the worker spent on it."""
+def chunk_cpu(job) -> tuple[list[tuple[float, float]], float]:
+    """:func:`chunk` of ``(batch, method)`` and the CPU time [s] the worker spent on it."""
+    batch, method = job
     c = time.process_time()
-    out = chunk(batch)
+    out = chunk(batch, method)
     return out, time.process_time() - c
 
 
-def _warm():
-    one({})
+def _warm(method=None):
+    one({}, method)
 
 
 def main(argv=None):
@@ -78,29 +84,31 @@ def main(argv=None):
     ap.add_argument("--variants", type=int, default=1000)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--chunk", type=int, default=25)
+    ap.add_argument("--method", default="CVODE", choices=["CVODE", "Rosenbrock23"])
     args = ap.parse_args(argv)
     vs = variants(args.variants)
     batches = [vs[i:i + args.chunk] for i in range(0, len(vs), args.chunk)]
 
-    _warm()
+    _warm(args.method)
     load0 = os.getloadavg()[0]
     t, c = time.perf_counter(), time.process_time()
-    serial = [r for b in batches for r in chunk(b)]
+    serial = [r for b in batches for r in chunk(b, args.method)]
     t_serial, c_serial = time.perf_counter() - t, time.process_time() - c
 
     t = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.workers, initializer=_warm) as pool:
+    with ProcessPoolExecutor(max_workers=args.workers, initializer=_warm, initargs=(args.method,)) as pool:
         # start-up: spawn the workers and let each warm up before timing
         list(pool.map(_warm_probe, range(args.workers)))
         t_start = time.perf_counter() - t
         t = time.perf_counter()
-        done = list(pool.map(chunk_cpu, batches))
+        done = list(pool.map(chunk_cpu, [(b, args.method) for b in batches]))
         t_par = time.perf_counter() - t
     parallel = [r for rs, _ in done for r in rs]
     c_par = sum(c for _, c in done)
     load1 = os.getloadavg()[0]
     same = serial == parallel
     row = {
+        "method": args.method,
         "variants": args.variants,
         "workers": args.workers,
         "serial_s": t_serial,
@@ -122,7 +130,7 @@ def main(argv=None):
     print(f"sweep benchmark: {args.variants} seed-rig full applies, {args.workers} workers, "
           f"{platform.machine()}, python {platform.python_version()}")
     for k, v in row.items():
-        print(f"  {k:<26}{v:>14.4g}" if not isinstance(v, bool) else f"  {k:<26}{str(v):>14}")
+        print(f"  {k:<26}{v:>14.4g}" if not isinstance(v, (bool, str)) else f"  {k:<26}{str(v):>14}")
     print(json.dumps({"benchmark": "sweep", **row}))
     if not same:
         raise SystemExit("serial and parallel sweeps differ")
