@@ -195,6 +195,17 @@ class Assembly:
         self.nfev = 0
         self._crhs = False  # the compiled rhs: False = not tried yet, None = not available
 
+    # runtime caches, rebuilt on demand: not pickled (the compiled rhs is a closure)
+    _RUNTIME = ("_crhs", "_one", "_compiled_layout", "_solver_cache")
+
+    def __getstate__(self):
+        state = {k: v for k, v in self.__dict__.items() if k not in self._RUNTIME}
+        state["_crhs"] = False
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
     def _make_plan(self):
         """Everything :meth:`evaluate` needs per group, as slices and index
         arrays computed once: the right-hand side then creates no index

@@ -264,3 +264,16 @@ def test_compiled_line_rates_match_numpy(layout):
     for a, b in ((d_c, d_n), (d1_c, d1_n)):
         scale = np.maximum(np.abs(b), 1e-9 * np.max(np.abs(b)))
         assert np.all(np.abs(a - b) <= 1e-12 * scale)
+
+
+def test_simulated_networks_pickle():
+    """A network that has run (its assembly holding the compiled rhs, the work
+    arrays and the solver caches) still pickles, as process pools need, and
+    the copy reproduces the run exactly."""
+    import pickle
+
+    for layout in (seed_rig, bobtail):
+        net = layout.build()
+        r1 = net.simulate(t_end=0.02)
+        r2 = pickle.loads(pickle.dumps(net)).simulate(t_end=0.02)
+        np.testing.assert_array_equal(r1.states, r2.states)
