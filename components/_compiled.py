@@ -353,9 +353,10 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     ``atol + rtol max(|y|, |y_new|)`` (as CVODE's), steps ending exactly on each
     output time.
 
-    Returns ``(y_out (n_out, n), status, n_rhs, n_jac, h_last)``; status 0 ok,
-    -1 too many steps, -2 step size underflow, -3 singular iteration matrix,
-    -4 non-finite derivative.
+    Returns ``(y_out (n_out, n), status, n_rhs, n_jac, h_last, n_done)``:
+    status 0 ok, -1 too many steps, -2 step size underflow (also what a
+    persistently non-finite derivative or singular iteration matrix ends in:
+    both shrink the step); the first ``n_done`` rows of ``y_out`` are valid.
     """
     n = x0.size
     n_out = t_out.size
@@ -390,7 +391,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     jac_age = 0
     while io < n_out:
         if steps >= max_steps:
-            return Y, -1, nf, nj, h
+            return Y, -1, nf, nj, h, io
         if new_jac:
             for j in range(n):
                 dj = 1.4901161193847656e-08 * max(abs(y[j]), scale[j])
@@ -404,7 +405,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
             nj += 1
         h = min(h, max_step, t_out[io] - t)
         if h < 1e-14 * max(1.0, abs(t)):
-            return Y, -2, nf, nj, h
+            return Y, -2, nf, nj, h, io
         for i in range(n):
             for j in range(n):
                 W[i, j] = -h * d * J[i, j]
@@ -461,11 +462,11 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
             new_jac = jac_age > 0  # a rejected step with an old Jacobian: refresh it
         if new_jac:
             jac_age = 0
-    return Y, 0, nf, nj, h
+    return Y, 0, nf, nj, h, io
 
 
 def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
-    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last)``:
+    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
     one segment of :func:`rosenbrock23` on the given layout, without any Python
     per step."""
     tab = np.ascontiguousarray(tab, dtype=np.int64)

@@ -190,16 +190,15 @@ def _rosenbrock_integrator(asm, rtol, atol_vec, max_step):
     if integ is None:
         raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
                          f"(components._compiled); {asm.network.name!r} has not")
-    messages = {-1: "too many steps", -2: "step size underflow", -3: "singular iteration matrix",
-                -4: "non-finite derivative"}
+    messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
 
     def integrate(fun, a, b, x0, t_eval):
-        Y, status, nf, nj, _ = integ(x0, fun.inputs(a), a, t_eval, rtol, atol_vec, asm.state_scale,
-                                     max_step, min(1e-6, (b - a) / 10.0))
+        Y, status, nf, nj, _, done = integ(x0, fun.inputs(a), a, t_eval, rtol, atol_vec, asm.state_scale,
+                                           max_step, min(1e-6, (b - a) / 10.0))
         asm.nfev += nf
         ok = status == 0 and np.all(np.isfinite(Y))
-        return _Segment(np.asarray(t_eval), Y.T, ok, "ok" if ok else messages.get(status, "non-finite state"),
-                        nf, nj)
+        return _Segment(np.asarray(t_eval)[:done], Y[:done].T, ok,
+                        "ok" if ok else messages.get(status, "non-finite state"), nf, nj)
 
     return integrate
 

@@ -96,3 +96,20 @@ def test_rosenbrock_errors():
     rig = seed_rig.build()
     with pytest.raises(netsim.InputError, match="piecewise-constant"):
         rig.simulate(t_end=0.01, method="Rosenbrock23", inputs={"supply.pressure": Ramp(0.0, 0.005, 9e5, 9.5e5)})
+
+
+def test_rosenbrock_failure_is_reported():
+    """A step budget too small for the run stops the compiled integrator with
+    status -1 and the number of valid output rows, which the solver turns into
+    a truncated segment marked failed (so ``simulate`` raises a SolverError at
+    the last good time, not a silently cut result)."""
+    import components._compiled as cc
+
+    net = seed_rig.build()
+    integ = net.assemble().compiled_integrator()
+    asm = net.assemble()
+    t_out = np.linspace(0.0, 0.1, 101)
+    Y, status, nf, nj, h, done = integ(asm.x0, asm.u0, 0.0, t_out, 1e-6, 1e-6 * asm.state_scale,
+                                       asm.state_scale, np.inf, 1e-6, max_steps=5)
+    assert status == -1 and 0 < done < t_out.size and np.all(np.isfinite(Y[:done]))
+    assert cc.JAC_REUSE >= 1
