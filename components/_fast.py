@@ -21,6 +21,9 @@ import math
 import numba
 import numpy as np
 
+from netsim._fast import orifice_mass_flow_scalar, upstream_temperature_scalar
+from netsim.gas import CP_AIR as _CP
+
 _F8 = "float64("
 
 
@@ -76,13 +79,18 @@ def stop_force(x, v, lo, hi, stiffness, damping):
     return _stop(x, v, lo, hi, stiffness, damping)
 
 
-@numba.vectorize(_sig(3), cache=True)
-def seat_area(lift, diameter, cap):
-    """Curtain area min(pi d max(h, 0), cap) [m^2] (see :func:`components._piston.seat_area`)."""
+@numba.njit(cache=True, inline="always")
+def _seat(lift, diameter, cap):
     if lift != lift:
         return math.nan
     a = math.pi * diameter * (lift if lift > 0.0 else 0.0)
     return a if a < cap else cap
+
+
+@numba.vectorize(_sig(3), cache=True)
+def seat_area(lift, diameter, cap):
+    """Curtain area min(pi d max(h, 0), cap) [m^2] (see :func:`components._piston.seat_area`)."""
+    return _seat(lift, diameter, cap)
 
 
 @numba.vectorize(_sig(3), cache=True)
@@ -179,3 +187,60 @@ def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot,
                     re = abs(mdot) * re_per_mdot[i]
                     fr = fr * math.sqrt(1.0 + (re ** 0.75 / blasius_cross) ** 2)
                 out[b, i, N + k] = A_ell[i, k] * (ql - qr - fr)
+
+
+@numba.njit(cache=True, inline="always")
+def _seat_flow(p1, T1, p2, T2, cda, b_lam):
+    """netsim.gas.orifice_flow for one seat: (mdot, H) from 1 to 2."""
+    Tu = upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
+    m = orifice_mass_flow_scalar(p1, Tu, p2, Tu, cda, b_lam)
+    return m, _CP * Tu * m
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(v, lo, hi):
+    return lo if v < lo else (hi if v > hi else v)
+
+
+@numba.njit(cache=True)
+def foot_valve_flows(pp, ps, pedal, P, T, Q, out):
+    """Seat flows of :class:`components.foot_valve.FootValve`
+    (``_sections`` then ``_flows``, in their order of operations), per
+    instance of flattened arrays: ``pp``, ``ps``, ``pedal`` (k,) primary and
+    secondary cavity pressures and pedal; ``P``, ``T`` (5, k) at the ports
+    primary_supply, secondary_supply, primary_delivery, secondary_delivery,
+    exhaust; ``Q`` (22, k) the parameters in :data:`FOOT_VALVE_PARAMS` order.
+    Writes ``out`` (8, k): m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2."""
+    for i in range(pp.size):
+        p_atm, stroke, k_grad, free, lift_ex, f0p = Q[0, i], Q[1, i], Q[2, i], Q[3, i], Q[4, i], Q[5, i]
+        kp, a_p, k1, fv0, kv, gap = Q[6, i], Q[7, i], Q[8, i], Q[9, i], Q[10, i], Q[11, i]
+        a_relay, a_sec, f0s, ks, cd = Q[12, i], Q[13, i], Q[14, i], Q[15, i], Q[16, i]
+        d_in, a_inp, d_ex, a_exp, b = Q[17, i], Q[18, i], Q[19, i], Q[20, i], Q[21, i]
+        g1 = pp[i] - p_atm
+        g2 = ps[i] - p_atm
+        f1 = k_grad * (pedal[i] * stroke - free - lift_ex) - f0p - kp * lift_ex - a_p * g1
+        h1 = _clip(-f1 / k1, 0.0, lift_ex)
+        y1_free = (f1 - fv0) / (k1 + kv)
+        y1_free = y1_free if y1_free > 0.0 else 0.0
+        y1 = y1_free if y1_free < gap else gap
+        push = (k1 + kv) * (y1_free - y1)
+        f2 = a_relay * g1 + push - a_sec * g2 - f0s - ks * lift_ex
+        h2 = _clip(-f2 / ks, 0.0, lift_ex)
+        y2 = (f2 - fv0) / (ks + kv)
+        y2 = y2 if y2 > 0.0 else 0.0
+        areas = (cd * _seat(y1, d_in, a_inp), cd * _seat(h1, d_ex, a_exp),
+                 cd * _seat(y2, d_in, a_inp), cd * _seat(h2, d_ex, a_exp))
+        for k in range(2):
+            sup, dl = k, 2 + k
+            m, h = _seat_flow(P[sup, i], T[sup, i], P[dl, i], T[dl, i], areas[2 * k], b)
+            out[4 * k, i], out[4 * k + 1, i] = m, h
+            m, h = _seat_flow(P[dl, i], T[dl, i], P[4, i], T[4, i], areas[2 * k + 1], b)
+            out[4 * k + 2, i], out[4 * k + 3, i] = m, h
+
+
+FOOT_VALVE_PARAMS = ("p_atm", "plunger_stroke", "graduating_rate", "free_travel", "exhaust_lift",
+                     "primary_spring_preload", "primary_spring_rate", "primary_area", "k1", "valve_preload",
+                     "valve_rate", "piston_gap", "relay_area", "secondary_area", "secondary_preload",
+                     "secondary_spring_rate", "cd", "inlet_seat_diameter", "inlet_port_area",
+                     "exhaust_seat_diameter", "exhaust_port_area", "b_lam")
+"""Parameter rows of :func:`foot_valve_flows`."""

@@ -8,6 +8,7 @@ from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, par
 from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
+from ._fast import FOOT_VALVE_PARAMS, foot_valve_flows
 from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, per_evaluation, seat_area,
                       seat_flow, seat_mode)
 
@@ -295,6 +296,8 @@ class FootValve(Component):
         q = g.p
         q["secondary_preload"] = _secondary_preload(q)
         q["k1"] = q.graduating_rate + q.primary_spring_rate
+        g.opt["compiled_flows"] = True  # False: the numpy _sections/_flows (kept as the reference)
+        q["flows_q"] = np.array([np.broadcast_to(q[k], (g.n,)) for k in FOOT_VALVE_PARAMS], dtype=float)
 
     @classmethod
     def _sections(cls, g, x, u):
@@ -341,7 +344,36 @@ class FootValve(Component):
 
     @classmethod
     def _all_flows(cls, g, x, u, P, T):
+        if g.opt.compiled_flows:
+            return cls._flows_compiled(g, x, u, P, T)
         return cls._flows(g, x, P, T, cls._sections(g, x, u))
+
+    _PORTS = ("primary_supply", "secondary_supply", "primary_delivery", "secondary_delivery", "exhaust")
+    _OUT = ("m_in1", "h_in1", "m_ex1", "h_ex1", "m_in2", "h_in2", "m_ex2", "h_ex2")
+
+    @classmethod
+    def _flows_compiled(cls, g, x, u, P, T):
+        """:meth:`_sections` and :meth:`_flows` as one compiled call
+        (:func:`components._fast.foot_valve_flows`; equal to rounding,
+        ``tests/test_fast_path.py``)."""
+        pp = x["p_primary"]
+        if pp.ndim == 1:  # a single point (the integrator's rhs): no broadcasting needed
+            c = np.ascontiguousarray
+            out = np.empty((8, pp.size))
+            foot_valve_flows(c(pp), c(x["p_secondary"]), c(u["pedal"]), np.array([P[k] for k in cls._PORTS]),
+                             np.array([T[k] for k in cls._PORTS]), g.p.flows_q, out)
+            return dict(zip(cls._OUT, out))
+        shape = np.broadcast_shapes(pp.shape, *(np.shape(P[k]) for k in cls._PORTS))
+
+        def flat(a):
+            return np.ascontiguousarray(np.broadcast_to(a, shape), dtype=float).reshape(-1)
+
+        Pm = np.array([flat(P[k]) for k in cls._PORTS])
+        Tm = np.array([flat(T[k]) for k in cls._PORTS])
+        out = np.empty((8, Pm.shape[1]))
+        foot_valve_flows(flat(pp), flat(x["p_secondary"]), flat(u["pedal"]), Pm, Tm,
+                         np.array([flat(g.p[k]) for k in FOOT_VALVE_PARAMS]), out)
+        return {k: out[j].reshape(shape) for j, k in enumerate(cls._OUT)}
 
     @classmethod
     def port_flows(cls, g, x, u, P, T):

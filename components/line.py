@@ -633,6 +633,13 @@ class Line(Component):
         def b2(a):
             return np.array(np.broadcast_to(a, lead + (n,)).reshape(-1, n), order="C")
 
+        if not lead:  # a single point (the integrator's rhs): add the batch axis, copy only if strided
+            c = np.ascontiguousarray
+            out = np.empty((1, n, N + nf))
+            line_rates(c(p[None]), c(Tn[None]), c(F[None]), c(P["a"][None]), c(P["b"][None]), c(T["a"][None]),
+                       c(T["b"][None]), g.opt.k * R_AIR, q.V, q.tau_d, q.A_ell_f, q.r_lam_f, q.re_per_mdot,
+                       fs.start, fs.stop, g.opt.damped, bool(g.opt.turbulent), _P_FLOOR, _BLASIUS_CROSS, out)
+            return out[0].T
         out = np.empty((int(np.prod(lead, dtype=np.int64)), n, N + nf))
         line_rates(b3(p), b3(Tn), b3(F), b2(P["a"]), b2(P["b"]), b2(T["a"]), b2(T["b"]), g.opt.k * R_AIR,
                    q.V, q.tau_d, q.A_ell_f, q.r_lam_f, q.re_per_mdot, fs.start, fs.stop, g.opt.damped,

@@ -277,3 +277,31 @@ def test_simulated_networks_pickle():
         r1 = net.simulate(t_end=0.02)
         r2 = pickle.loads(pickle.dumps(net)).simulate(t_end=0.02)
         np.testing.assert_array_equal(r1.states, r2.states)
+
+
+@pytest.mark.parametrize("layout", [bobtail, tractor_trailer])
+def test_compiled_foot_valve_flows_match_numpy(layout):
+    """FootValve's seat flows by the compiled kernel equal the numpy
+    ``_sections``/``_flows`` (kept behind ``g.opt.compiled_flows = False``) to
+    1e-12 relative, single point and batch, at pedal travels from released
+    through the primary's lapped band to full (every seat open, lapped and
+    closed)."""
+    from components.foot_valve import FootValve
+
+    asm = layout.build().assemble()
+    (g,) = [g for g in asm.groups if g.cls is FootValve]
+    i_pedal = asm.input_index[f"{g.components[0].name}.pedal"]
+    rng = np.random.default_rng(65)
+    X = asm.x0 * (1.0 + 0.05 * rng.standard_normal((9, asm.n_states)))
+    X[:, [asm.state_index[f"{g.components[0].name}.p_primary"]]] = rng.uniform(1e5, 9e5, (9, 1))
+    U = np.repeat(asm.u0[None, :], 9, axis=0)
+    U[:, i_pedal] = np.linspace(0.0, 1.0, 9)
+    with np.errstate(all="ignore"):
+        runs = {}
+        for flag in (True, False):
+            g.opt["compiled_flows"] = flag
+            runs[flag] = (asm.evaluate(X, U), np.array([asm.evaluate(X[k], U[k]) for k in range(9)]))
+        g.opt["compiled_flows"] = True
+    for a, b in zip(runs[True], runs[False]):
+        scale = np.maximum(np.abs(b), 1e-9 * np.max(np.abs(b)))
+        assert np.all(np.abs(a - b) <= 1e-12 * scale)
