@@ -229,10 +229,32 @@ def test_compiled_rhs_only_for_compiled_types():
     """A network with any group outside the compiled set (a line, a valve, a
     Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
     compiled kernel of their parent (their equations may differ)."""
+    import netsim
+    from components import Atmosphere, Orifice, Reservoir
+
     asm = bobtail.build().assemble()
     assert asm._compiled_rhs() is None
     asm = trailer.build().assemble()
     assert asm._compiled_rhs() is None
+    net = netsim.Network("jobson")
+    net.add(Reservoir("tank", volume=1e-3, pressure=5e5))
+    net.add(Orifice("o", area=1e-6, discharge="jobson"))
+    net.add(Atmosphere("atm"))
+    net.connect("tank.port", "o.a")
+    net.connect("o.b", "atm.port")
+    asm = net.assemble()
+    assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
+
+    class MyReservoir(Reservoir):
+        pass
+
+    net = netsim.Network("sub")
+    net.add(MyReservoir("tank", volume=1e-3, pressure=5e5))
+    net.add(Orifice("o", area=1e-6))
+    net.add(Atmosphere("atm"))
+    net.connect("tank.port", "o.a")
+    net.connect("o.b", "atm.port")
+    assert net.assemble()._compiled_rhs() is None
 
 
 @pytest.mark.parametrize("layout", [bobtail, trailer])
