@@ -30,7 +30,39 @@ import scipy.sparse as sp
 from .component import Group
 from .errors import NetworkError
 
-__all__ = ["Assembly"]
+__all__ = ["Assembly", "StateDict"]
+
+
+class StateDict(dict):
+    """The ``x`` a kernel receives: the group's states by name (views of the
+    flat state vector), plus :meth:`block` for kernels whose states form
+    arrays of their own (a line's node pressures)."""
+
+    __slots__ = ("_flat", "_lo", "_n", "_memo")
+
+    def memo(self, key, fn, *args):
+        """``fn(*args)``, computed once per evaluation: the kernels of one
+        evaluation share their group's ``x``, and between them ``x``, ``u`` and
+        the port states are fixed, so a value that depends only on those (a
+        valve's seat areas, needed by ``port_flows`` and ``derivatives``) can
+        be reused."""
+        m = self._memo
+        if key not in m:
+            m[key] = fn(*args)
+        return m[key]
+
+    def block(self, start: int, stop: int) -> np.ndarray:
+        """States ``start .. stop-1`` (positions in the group's
+        ``state_names``) as one ``(..., n_instances, stop - start)`` view."""
+        n = self._n
+        b = self._flat[..., self._lo + start * n: self._lo + stop * n]
+        return b.reshape(b.shape[:-1] + (stop - start, n)).swapaxes(-1, -2)
+
+
+def _states(x, names, lo, n):
+    d = StateDict(names)
+    d._flat, d._lo, d._n, d._memo = x, lo, n, {}
+    return d
 
 
 class Assembly:
@@ -90,13 +122,16 @@ class Assembly:
         self.state_index = {n: i for i, n in enumerate(names)}
 
         # --- pressure nodes: one per volume port
+        # numbered group by group, port by port: a group's nodes at one port are
+        # a contiguous slice of the node arrays (views, no fancy indexing)
         node_of: dict[str, int] = {}
         self.node_names: list[str] = []
-        for c in comps:
-            for spec in c.port_specs():
+        for g in self.groups:
+            for spec in g.port_specs:
                 if spec.kind == "volume":
-                    node_of[f"{c.name}.{spec.name}"] = len(self.node_names)
-                    self.node_names.append(f"{c.name}.{spec.name}")
+                    for c in g.components:
+                        node_of[f"{c.name}.{spec.name}"] = len(self.node_names)
+                        self.node_names.append(f"{c.name}.{spec.name}")
         for c in comps:
             for spec in c.port_specs():
                 if spec.kind == "flow":
@@ -158,7 +193,51 @@ class Assembly:
                     self.variable_units.append(v.unit)
 
         self.jac_sparsity = self._sparsity()
+        self._plan = self._make_plan()
         self.nfev = 0
+        self._crhs = False  # the compiled rhs: False = not tried yet, None = not available
+
+    # runtime caches, rebuilt on demand: not pickled (the compiled rhs is a closure)
+    _RUNTIME = ("_crhs", "_one", "_compiled_layout", "_solver_cache")
+
+    def __getstate__(self):
+        state = {k: v for k, v in self.__dict__.items() if k not in self._RUNTIME}
+        state["_crhs"] = False
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
+    def _make_plan(self):
+        """Everything :meth:`evaluate` needs per group, as slices and index
+        arrays computed once: the right-hand side then creates no index
+        objects, and every gather except one per node quantity is a view."""
+        gather, pos = [], 0
+        plan = []
+        flow_pos = self._flow_pos
+        for g in self.groups:
+            n, o = g.n, g.offset
+            states = tuple((s, slice(o + k * n, o + (k + 1) * n)) for k, s in enumerate(g.state_names))
+            inputs = tuple(g.input_slices.items())
+            ports, vol, flows, net = [], [], [], []
+            fp = flow_pos.get(id(g), {})
+            for spec in g.port_specs:
+                idx = g.port_nodes[spec.name]
+                ports.append((spec.name, slice(pos, pos + n)))
+                gather.append(idx)
+                pos += n
+                if spec.kind == "volume":
+                    lo = int(idx[0])
+                    assert np.array_equal(idx, np.arange(lo, lo + n))
+                    vol.append((spec.name, slice(lo, lo + n)))
+                    net.append((spec.name, slice(lo, lo + n), False))
+                else:
+                    flows.append((spec.name, fp[spec.name]))
+                    net.append((spec.name, fp[spec.name], True))
+            plan.append((g, g.cls, states, inputs, tuple(ports), tuple(vol), tuple(flows), tuple(net),
+                         (o, len(g.state_names), n)))
+        self._gather = np.concatenate(gather) if gather else np.zeros(0, dtype=np.intp)
+        return plan
 
     # ------------------------------------------------------------------
     def _sparsity(self) -> sp.csc_matrix:
@@ -266,38 +345,49 @@ class Assembly:
         # each input's slots are contiguous (assigned component by component): views, no copies
         return {name: u[..., sl] for name, sl in g.input_slices.items()}
 
-    def evaluate(self, x: np.ndarray, u: np.ndarray, want_outputs: bool = False):
+    def evaluate(self, x: np.ndarray, u: np.ndarray, want_outputs: bool = False, derivatives: bool = True):
         """One evaluation of all kernels.
 
         ``x`` is ``(n_states,)`` or ``(n_times, n_states)``, ``u`` matching.
-        Returns ``dx`` and, with ``want_outputs``, a dict of every variable.
+        Returns ``dx`` and, with ``want_outputs``, a dict of every variable;
+        with ``derivatives=False`` (outputs only) ``dx`` is None and the
+        ``derivatives`` kernels are not run.
         """
+        if x.ndim == 1 and not want_outputs:
+            return self._evaluate1(x, u)
+        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64:
+            c = self._crhs
+            if c is False:
+                c = self._crhs = self._compiled_rhs()
+            if c is not None:  # a few points (a colored Jacobian's columns): the compiled rhs point by point
+                u = np.broadcast_to(u, x.shape[:-1] + u.shape[-1:])
+                return np.array([c(x[k], u[k]) for k in range(x.shape[0])]).reshape(x.shape)
         lead = x.shape[:-1]
         Pn = np.empty(lead + (self.n_nodes,))
         Tn = np.empty(lead + (self.n_nodes,))
-        xs, us = {}, {}
-        for g in self.groups:
-            xs[id(g)] = g.unpack(x)
-            us[id(g)] = self._u(g, u)
-        for g in self._volume_groups:
-            P, T = g.cls.node_state(g, xs[id(g)], us[id(g)])
-            for port, val in P.items():
-                Pn[..., g.port_nodes[port]] = val
-                Tn[..., g.port_nodes[port]] = T[port]
+        plan = self._plan
+        xs = [_states(x, {s: x[..., sl] for s, sl in rec[2]}, rec[8][0], rec[8][2]) for rec in plan]
+        us = [{s: u[..., sl] for s, sl in rec[3]} for rec in plan]
+        for i, (g, cls, _, _, _, vol, _, _, _) in enumerate(plan):
+            if vol:
+                P, T = cls.node_state(g, xs[i], us[i])
+                for port, sl in vol:
+                    Pn[..., sl] = P[port]
+                    Tn[..., sl] = T[port]
+        # every port's node state in one gather; per group and port a view
+        Pg = Pn[..., self._gather]
+        Tg = Tn[..., self._gather]
+        PT = [({k: Pg[..., sl] for k, sl in rec[4]}, {k: Tg[..., sl] for k, sl in rec[4]}) for rec in plan]
         # flows into flow elements
         mflow = np.empty(lead + (self.n_flow_ports,))
         hflow = np.empty(lead + (self.n_flow_ports,))
-        port_PT = {}
-        for g in self.groups:
-            PT = ({k: Pn[..., idx] for k, idx in g.port_nodes.items()},
-                  {k: Tn[..., idx] for k, idx in g.port_nodes.items()})
-            port_PT[id(g)] = PT
-        for g, sl in self._flow_slices:
-            P, T = port_PT[id(g)]
-            m, H = g.cls.port_flows(g, xs[id(g)], us[id(g)], P, T)
-            for port, s in sl:
-                mflow[..., s] = m[port]
-                hflow[..., s] = H[port]
+        for i, (g, cls, _, _, _, _, flows, _, _) in enumerate(plan):
+            if flows:
+                P, T = PT[i]
+                m, H = cls.port_flows(g, xs[i], us[i], P, T)
+                for port, sl in flows:
+                    mflow[..., sl] = m[port]
+                    hflow[..., sl] = H[port]
         # net inflow into each node = minus the flow into the flow elements
         if x.ndim == 1:
             mn = -np.bincount(self._flow_nodes, weights=mflow, minlength=self.n_nodes)
@@ -305,40 +395,169 @@ class Assembly:
         else:
             mn = -(self._flow_matrix @ mflow.T).T
             hn = -(self._flow_matrix @ hflow.T).T
-        dx = np.empty_like(x, dtype=float)
+        dx = np.empty(x.shape)
         outputs = {} if want_outputs else None
-        flow_pos = self._flow_pos
-        for g in self.groups:
-            if not g.state_names and not want_outputs:
+        for i, (g, cls, states, _, _, _, _, net, (o, ns, n)) in enumerate(plan):
+            if not (states and derivatives) and not want_outputs:
                 continue
-            P, T = port_PT[id(g)]
-            m, H = {}, {}
-            fp = flow_pos.get(id(g), {})
-            for spec in g.port_specs:
-                if spec.kind == "flow":
-                    m[spec.name] = mflow[..., fp[spec.name]]
-                    H[spec.name] = hflow[..., fp[spec.name]]
+            P, T = PT[i]
+            m = {k: (mflow if is_flow else mn)[..., sl] for k, sl, is_flow in net}
+            H = {k: (hflow if is_flow else hn)[..., sl] for k, sl, is_flow in net}
+            if states and derivatives:
+                d = cls.derivatives(g, xs[i], us[i], P, T, m, H)
+                if isinstance(d, np.ndarray):  # one (..., n_states, n) block (state-major)
+                    dx[..., o: o + ns * n].reshape(lead + (ns, n))[...] = d
                 else:
-                    m[spec.name] = mn[..., g.port_nodes[spec.name]]
-                    H[spec.name] = hn[..., g.port_nodes[spec.name]]
-            if g.state_names:
-                d = g.cls.derivatives(g, xs[id(g)], us[id(g)], P, T, m, H)
-                n, o = g.n, g.offset
-                for k, s in enumerate(g.state_names):
-                    dx[..., o + k * n : o + (k + 1) * n] = d[s]
+                    for s, sl in states:
+                        dx[..., sl] = d[s]
             if want_outputs:
-                vals = g.cls.outputs(g, xs[id(g)], us[id(g)], P, T, m, H)
+                vals = cls.outputs(g, xs[i], us[i], P, T, m, H)
                 for vname, arr in vals.items():
-                    arr = np.broadcast_to(arr, lead + (g.n,))
-                    for i, c in enumerate(g.components):
+                    # one copy, instance axis first: each component's values are a contiguous row
+                    rows = np.ascontiguousarray(np.moveaxis(np.broadcast_to(arr, lead + (g.n,)), -1, 0), dtype=float)
+                    for j, c in enumerate(g.components):
                         full = f"{c.name}.{vname}"
                         if full not in self.state_index:
-                            outputs[full] = np.array(arr[..., i])
+                            outputs[full] = rows[j]
+        if not derivatives:
+            dx = None
         return (dx, outputs) if want_outputs else dx
+
+    def _single(self):
+        """Work arrays of a single-point evaluation and, built once, every
+        kernel argument as a view of them: a right-hand-side call copies x and
+        u in, runs the kernels and fills the arrays in place, creating no dicts
+        or views. (Single-threaded: one evaluation at a time per Assembly.)"""
+        n_in = self.u0.size
+        bx, bu = np.empty(self.n_states), np.empty(n_in)
+        Pn, Tn = np.empty(self.n_nodes), np.empty(self.n_nodes)
+        Pg, Tg = np.empty(self._gather.size), np.empty(self._gather.size)
+        mf, hf = np.empty(self.n_flow_ports), np.empty(self.n_flow_ports)
+        mn, hn = np.empty(self.n_nodes), np.empty(self.n_nodes)
+        xs, us, vol, flo, der = [], [], [], [], []
+        for g, cls, states, inputs, ports, v, flows, net, (o, ns, n) in self._plan:
+            x = _states(bx, {s: bx[sl] for s, sl in states}, o, n)
+            u = {s: bu[sl] for s, sl in inputs}
+            P = {k: Pg[sl] for k, sl in ports}
+            T = {k: Tg[sl] for k, sl in ports}
+            xs.append(x)
+            if v:
+                vol.append((g, cls, x, u, tuple((port, Pn[sl], Tn[sl]) for port, sl in v)))
+            if flows:
+                flo.append((g, cls, x, u, P, T, tuple((port, mf[sl], hf[sl]) for port, sl in flows)))
+            if states:
+                m = {k: (mf if f else mn)[sl] for k, sl, f in net}
+                H = {k: (hf if f else hn)[sl] for k, sl, f in net}
+                der.append((g, cls, x, u, P, T, m, H, states, o, ns, n))
+        self._one = (bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, tuple(xs), tuple(vol), tuple(flo), tuple(der))
+        return self._one
+
+    compiled = True
+    """Use a compiled whole-network right-hand side for single-point
+    evaluations when every group provides one (set False to force the numpy
+    kernels, e.g. to compare)."""
+
+    def _compiled_rhs(self):
+        """``f(x, u) -> dx`` from the components' compiled kernels, or None.
+
+        A component class may provide ``compiled(g)`` returning ``(backend,
+        kind, Q)``: a backend module with ``make_rhs``, its kernel number there
+        and the group's parameters as an ``(n_params, n)`` array (or None when
+        the group's options are not compiled). If every group has one, from
+        one backend, the backend gets the layout as a table with one row per
+        group: ``kind``, state offset, number of states, instances, input
+        offset, inputs, first node of its volume ports, volume ports, first
+        slot in the gathered port states, ports, first flow slot, flow ports,
+        offset in ``port_is_flow``, offset in the flat parameters, parameter
+        rows (all slices state-/port-major, instance fastest).
+        """
+        if not all(callable(getattr(g.cls, "compiled", None)) for g in self.groups):
+            return None
+        specs = []
+        for g in self.groups:
+            f = getattr(g.cls, "compiled", None)
+            s = f(g) if f is not None else None
+            if s is None:
+                return None
+            specs.append(s)
+        if not specs or any(s[0] is not specs[0][0] for s in specs):
+            return None
+        rows, port_is_flow, qs = [], [], []
+        qo = pko = 0
+        for (g, _, _, inputs, ports, vol, flows, net, (o, ns, n)), (_, kind, Q) in zip(self._plan, specs):
+            first = [seq[0][1].start if seq else 0 for seq in (inputs, vol, ports, flows)]
+            for seq, lo in zip((inputs, vol, ports, flows), first):
+                assert all(sl.start == lo + j * n and sl.stop == lo + (j + 1) * n for j, (_, sl, *_) in enumerate(seq))
+            Q = np.asarray(Q, dtype=float)
+            rows.append([kind, o, ns, n, first[0], len(inputs), first[1], len(vol), first[2], len(ports),
+                         first[3], len(flows), pko, qo, Q.shape[0]])
+            port_is_flow += [1 if is_flow else 0 for _, _, is_flow in net]
+            qs.append(Q.ravel())
+            qo += Q.size
+            pko += len(ports)
+        layout = (np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
+                  self._gather, self._flow_nodes, self.n_nodes, self.n_states)
+        self._compiled_layout = (specs[0][0], layout)
+        return specs[0][0].make_rhs(*layout)
+
+    def compiled_integrator(self):
+        """The compiled backend's segment integrator on this network
+        (``make_integrator`` of :mod:`components._compiled`: the whole segment
+        in compiled code), or None if the network has no compiled rhs or the
+        backend has no integrator. Used by ``simulate(method="Rosenbrock23")``."""
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        if self._crhs is None:
+            return None
+        backend, layout = self._compiled_layout
+        make = getattr(backend, "make_integrator", None)
+        return None if make is None else make(*layout)
+
+    def _evaluate1(self, x, u):
+        """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`
+        (or by the compiled whole-network kernel, :meth:`_compiled_rhs`)."""
+        if self.compiled:
+            c = self._crhs
+            if c is False:
+                c = self._crhs = self._compiled_rhs()
+            if c is not None:
+                return c(x, u)
+        one = getattr(self, "_one", None) or self._single()
+        bx, bu, Pn, Tn, Pg, Tg, mf, hf, mn, hn, xs, vol, flo, der = one
+        bx[:] = x
+        bu[:] = u
+        for s in xs:
+            s._memo.clear()
+        for g, cls, xg, ug, ports in vol:
+            P, T = cls.node_state(g, xg, ug)
+            for port, p_out, t_out in ports:
+                p_out[:] = P[port]
+                t_out[:] = T[port]
+        np.take(Pn, self._gather, out=Pg)
+        np.take(Tn, self._gather, out=Tg)
+        for g, cls, xg, ug, P, T, ports in flo:
+            m, H = cls.port_flows(g, xg, ug, P, T)
+            for port, m_out, h_out in ports:
+                m_out[:] = m[port]
+                h_out[:] = H[port]
+        np.negative(np.bincount(self._flow_nodes, weights=mf, minlength=self.n_nodes), out=mn)
+        np.negative(np.bincount(self._flow_nodes, weights=hf, minlength=self.n_nodes), out=hn)
+        dx = np.empty(self.n_states)
+        for g, cls, xg, ug, P, T, m, H, states, o, ns, n in der:
+            d = cls.derivatives(g, xg, ug, P, T, m, H)
+            if isinstance(d, np.ndarray):
+                dx[o: o + ns * n] = d.reshape(ns * n)
+            else:
+                for s, sl in states:
+                    dx[sl] = d[s]
+        return dx
 
     def rhs(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """dx/dt at time ``t`` for state ``x`` and input vector ``u``."""
         self.nfev += 1
+        c = self._crhs
+        if c is not None and c is not False and self.compiled and x.ndim == 1:
+            return c(x, u)  # the compiled whole-network kernel, without the dispatch of evaluate
         return self.evaluate(x, u)
 
     def initial(self, initial=None) -> np.ndarray:

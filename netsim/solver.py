@@ -24,7 +24,7 @@ from .signals import as_signal
 
 __all__ = ["simulate"]
 
-_METHODS = ("CVODE", "BDF", "Radau", "LSODA")
+_METHODS = ("CVODE", "BDF", "Radau", "LSODA", "Rosenbrock23")
 
 
 def _positive(value, what, allow_zero=False):
@@ -56,7 +56,7 @@ def _check_levels(asm, name, sig):
 def _checked_rhs(asm, t, y, u, where):
     dx = asm.rhs(t, y, u)
     where[0] = t
-    if not np.isfinite(dx).all():
+    if not math.isfinite(dx.sum()) and not np.isfinite(dx).all():  # a finite sum: all finite (cheaper)
         raise SolverError(
             f"network {asm.network.name!r}: non-finite derivative at t = {t:.6g} s; {_diagnose(asm, t, y, u)}")
     return dx
@@ -118,6 +118,14 @@ class _Segment:
         self.nfev, self.njev, self.nlu = nfev, njev, nlu
 
 
+def _cached(asm, key, make):
+    """``make(asm)``, computed once per assembly (it depends only on its structure)."""
+    cache = asm.__dict__.setdefault("_solver_cache", {})
+    if key not in cache:
+        cache[key] = make(asm)
+    return cache[key]
+
+
 def _band_order(asm):
     """Reverse Cuthill-McKee ordering of the states and the resulting bandwidth."""
     from scipy.sparse.csgraph import reverse_cuthill_mckee
@@ -174,6 +182,27 @@ class _ColoredJacobian:
         return J
 
 
+def _rosenbrock_integrator(asm, rtol, atol_vec, max_step):
+    """``method="Rosenbrock23"``: each segment integrated in compiled code
+    (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for networks with
+    a compiled right-hand side and piecewise-constant inputs."""
+    integ = asm.compiled_integrator()
+    if integ is None:
+        raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
+                         f"(components._compiled); {asm.network.name!r} has not")
+    messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
+
+    def integrate(fun, a, b, x0, t_eval):
+        Y, status, nf, nj, _, done = integ(x0, fun.inputs(a), a, t_eval, rtol, atol_vec, asm.state_scale,
+                                           max_step, min(1e-6, (b - a) / 10.0))
+        asm.nfev += nf
+        ok = status == 0 and np.all(np.isfinite(Y))
+        return _Segment(np.asarray(t_eval)[:done], Y[:done].T, ok,
+                        "ok" if ok else messages.get(status, "non-finite state"), nf, nj)
+
+    return integrate
+
+
 def _make_integrator(asm, method, rtol, atol_vec, max_step):
     """A function ``(fun, a, b, x0, t_eval) -> _Segment`` for ``method``.
 
@@ -184,12 +213,14 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
     their finite-difference Jacobian.
     """
     n = asm.n_states
+    if method == "Rosenbrock23":
+        return _rosenbrock_integrator(asm, rtol, atol_vec, max_step)
     if method == "CVODE":
         try:
             import sksundae
         except ImportError:  # pragma: no cover - a declared dependency
             raise InputError("method='CVODE' needs scikit-sundae (pip install scikit-sundae)") from None
-        perm, bw = _band_order(asm) if n else (np.arange(n), 0)
+        perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(n)
         opts = dict(rtol=rtol, atol=atol_vec[perm], max_num_steps=200000, max_step=0.0 if not np.isfinite(max_step) else max_step)
@@ -202,11 +233,15 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             opts.update(linsolver="sparse", sparsity=S)
         box = {}
 
-        def rhsfn(t, y, yp):
-            yp[:] = box["fun"](t, y[inv])[perm]
+        if np.array_equal(perm, np.arange(n)):  # no reordering: no copies
+            def rhsfn(t, y, yp):
+                yp[:] = box["fun"](t, y)
+        else:
+            def rhsfn(t, y, yp):
+                yp[:] = box["fun"](t, y[inv])[perm]
 
         if n > 16 and opts["linsolver"] == "band":
-            colored = _ColoredJacobian(asm)
+            colored = _cached(asm, "colored_jacobian", _ColoredJacobian)
 
             def jacfn(t, y, yp, JJ):
                 J = colored(y[inv], yp[inv], box["fun"].inputs(t))
@@ -282,6 +317,9 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
     var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
     checked = [i for i, _ in var_idx if asm.input_specs[i].values is not None or asm.input_specs[i].bounds is not None]
+    if method == "Rosenbrock23" and var_idx:
+        raise InputError("method='Rosenbrock23' takes piecewise-constant inputs only (Constant, Step, Schedule, "
+                         f"Pulses), not {', '.join(asm.input_names[i] for i, _ in var_idx)}")
     integrator = _make_integrator(asm, method, rtol, atol * asm.state_scale, max_step)
 
     ys, ts = [], []
@@ -357,7 +395,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     for n, s in sigs.items():
         U[:, asm.input_index[n]] = s.evaluate(time)
     with np.errstate(all="ignore"):
-        _, outs = asm.evaluate(X, U, want_outputs=True)
+        _, outs = asm.evaluate(X, U, want_outputs=True, derivatives=False)
     data = {name: X[:, i] for i, name in enumerate(asm.state_names)}
     data.update(outs)
     for i, name in enumerate(asm.input_names):
