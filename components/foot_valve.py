@@ -360,7 +360,7 @@ class FootValve(Component):
 
     @classmethod
     def _all_flows(cls, g, x, u, P, T):
-        if g.opt.compiled_flows:
+        if g.opt.compiled_flows and not g.branch:  # linearization branches live in the numpy reference
             return cls._flows_compiled(g, x, u, P, T)
         return cls._flows(g, x, P, T, cls._sections(g, x, u))
 
