@@ -156,6 +156,12 @@ class Assembly:
                     self.variable_units.append(v.unit)
 
         self.jac_sparsity = self._sparsity()
+        # signal links (netsim.links): resolved here, applied in evaluate()
+        from .links import LinkPlan, links_of
+
+        self.links = LinkPlan(self) if links_of(network) else None
+        if self.links is not None:
+            self.jac_sparsity = self.links.extend_sparsity(self, self.jac_sparsity)
         self.nfev = 0
 
     # ------------------------------------------------------------------
@@ -290,6 +296,8 @@ class Assembly:
         else:
             mn = -(self._flow_matrix @ mflow.T).T
             hn = -(self._flow_matrix @ hflow.T).T
+        if self.links is not None:  # linked inputs, seen by derivatives and outputs
+            self.links.apply(self, x, u, xs, us, port_PT, mflow, hflow, mn, hn)
         dx = np.empty_like(x, dtype=float)
         outputs = {} if want_outputs else None
         flow_pos = self._flow_pos

@@ -58,15 +58,28 @@ __all__ = [
 
 @dataclass(frozen=True)
 class PortSpec:
-    """Declaration of a port: ``kind`` is ``"volume"`` or ``"flow"``."""
+    """Declaration of a port: ``kind`` is ``"volume"`` or ``"flow"``.
+
+    ``domain`` labels the physics carried by the port (``"pneumatic"`` by
+    default); ports join only within one domain. The engine does not
+    interpret it: in every domain a volume port owns a node with two node
+    quantities (the ``P`` and ``T`` of the kernels) and a flow port returns
+    two through quantities (``m`` and ``H``) that are summed into the node.
+    The conventions of the domains in use are in docs/architecture.md
+    ("Port domains"); for ``"pneumatic"``: pressure [Pa], temperature [K],
+    mass flow [kg/s], enthalpy flow [W].
+    """
 
     name: str
     kind: str
     doc: str = ""
+    domain: str = "pneumatic"
 
     def __post_init__(self):
         if self.kind not in ("volume", "flow"):
             raise ValueError(f"port kind must be 'volume' or 'flow', not {self.kind!r}")
+        if not isinstance(self.domain, str) or not self.domain:
+            raise ValueError(f"port domain must be a non-empty string, not {self.domain!r}")
 
 
 @dataclass(frozen=True)

@@ -122,6 +122,11 @@ class Network:
                 f"network {self.name!r}: {pa} and {pb} are both volume ports (each owns a pressure); "
                 f"join them through a flow element such as an Orifice"
             )
+        if pa.spec.domain != pb.spec.domain:
+            raise NetworkError(
+                f"network {self.name!r}: {pa} ({pa.spec.domain}) and {pb} ({pb.spec.domain}) belong to "
+                f"different port domains"
+            )
         for p in (pa, pb):
             if p.kind == "flow" and self.connections(p):
                 other = self.connections(p)[0]
@@ -130,6 +135,16 @@ class Network:
                     f"a flow port joins exactly one volume port"
                 )
         self.graph.add_edge(pa.component.name, pb.component.name, ends=(pa.path, pb.path))
+        self._assembly = None
+
+    def link(self, source: str, target: str) -> None:
+        """Feed a signal (a state or output variable, ``"component.name"``) into
+        an input of another component, evaluated inside every right-hand-side
+        call; see :func:`netsim.links.link` (a one-way signal connection, for
+        example ``net.link("chamber.force", "wheel.push_force")``)."""
+        from .links import link
+
+        link(self, source, target)
         self._assembly = None
 
     # ------------------------------------------------------------- queries
@@ -233,6 +248,7 @@ class Network:
         t_start: float = 0.0,
         max_step: float | None = None,
         breakpoints: Iterable[float] = (),
+        controllers: Iterable[Any] | None = None,
     ):
         """Integrate the network from ``t_start`` to ``t_end``.
 
@@ -267,6 +283,13 @@ class Network:
         breakpoints : iterable of float
             Extra times where the integrator must stop and restart (for inputs
             given as callables with known discontinuities).
+        controllers : list, optional
+            Sampled (discrete-time) controllers: objects with ``period``,
+            ``reads``, ``sets`` and ``step(t, values) -> dict``, or functions
+            wrapped by :func:`netsim.controllers.sampled`. Their inputs are held
+            between samples; the integrator restarts only at samples where a
+            command changed. See :mod:`netsim.controllers` for the protocol and
+            ``res.commands`` for the command history.
 
         Returns
         -------
@@ -277,6 +300,10 @@ class Network:
 
         if initial is not None and not isinstance(initial, (dict, np.ndarray, list)):
             initial = _initial_vector(self.assemble(), initial)
+        if inputs and self.__dict__.get("_links"):
+            from .links import check_inputs
+
+            check_inputs(self, inputs)
         return simulate(
             self.assemble(),
             t_end=t_end,
@@ -289,5 +316,6 @@ class Network:
             t_start=t_start,
             max_step=max_step,
             breakpoints=breakpoints,
+            controllers=controllers,
         )
 

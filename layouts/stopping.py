@@ -1,0 +1,367 @@
+"""Straight-line stops: the bobtail tractor (or tractor-semitrailer) on the road,
+with wheel and vehicle dynamics and ABS in the loop.
+
+The pneumatic network is :mod:`layouts.bobtail` (or
+:mod:`layouts.tractor_trailer`, unchanged); this module adds
+
+- a :class:`~components.vehicle.Vehicle` body ``vehicle`` (speed, distance,
+  axle loads with pitch transfer) whose axle nodes carry the wheels,
+- a :class:`~components.wheel.Wheel` per chamber (``wheel_fl`` ...,
+  ``trailer_wheel_l1`` ...) on the road surface of its side, its brake
+  driven by the chamber's push-rod force through a signal link
+  (``net.link("chamber_fl.force", "wheel_fl.push_force")``),
+- with ``control="ebs"``, an electronic brake control instead of the foot
+  valve's pneumatic control lines: the same tanks, modulators and chambers
+  with a :class:`~components.ProportionalValve` per axle commanded by
+  :class:`components.abs.EBSController` (no foot valve, relay or quick
+  release valve; the pneumatic back-up circuit is not modelled),
+
+and :func:`controllers` (a :class:`components.abs.ThresholdABS` per modulator,
+select-low on the trailer's single relay modulator, and a stop detector),
+:func:`run` and :func:`metrics`.
+
+Vehicle data (assumed unless noted; ``docs/tutorials/abs.md``):
+
+- bobtail 4x2 tractor: 8 t, 60 % on the steer axle, CG 1.0 m high, wheelbase
+  3.9 m;
+- tractor and loaded tandem semitrailer: the US federal axle limits (23 U.S.C.
+  127: 20,000 lb single axle, 34,000 lb tandem) with a 12,000 lb steer axle:
+  12,000 + 20,000 + 34,000 lb = 29.9 t; CG 1.8 m high; the pitch transfer of
+  the combination taken over the 12.5 m from the steer axle to the trailer
+  tandem (one rigid body; assumed);
+- brakes: Type 24 front, Type 30 rear and trailer (the layouts'), 5.5 in
+  slack adjusters, brake gains sized so that 100 psi locks each wheel end at
+  its *legal maximum* load at mu = 0.9 (assumed sizing rule; a bobtail's
+  light rear axle is therefore strongly over-braked, as in service);
+- wheels: 0.5 m rolling radius, 10 kg m^2 single (steer), 20 kg m^2 dual
+  (drive, trailer).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import netsim
+from components import Atmosphere, ProportionalValve, Reservoir
+from components.abs import EBSController, ThresholdABS
+from components.vehicle import G, Vehicle
+from components.wheel import Wheel
+from layouts import bobtail, trailer as trailer_layout, tractor_trailer
+from layouts._common import merged
+from netsim.controllers import StopWhen
+from netsim.units import LBF, psig
+
+__all__ = ["DEFAULTS", "SCENARIOS", "build", "controllers", "run", "metrics", "StopReport", "ideal_stop"]
+
+LB = LBF / G  # one pound mass [kg]
+
+DEFAULTS = dict(
+    speed=80.0 / 3.6,              # initial speed [m/s]
+    surface="dry",                 # left side (and right, unless surface_right)
+    surface_right=None,            # split friction: the right wheels' surface
+    trailer=False,                 # tractor_trailer instead of bobtail
+    control="pneumatic",           # or "ebs"
+    modulator_lag=8e-3,            # ABS modulator diaphragm lag [s] (bobtail default)
+    mass=8000.0,                   # bobtail tractor [kg] (assumed)
+    front_fraction=0.6,
+    cg_height=1.0,
+    wheelbase=3.9,
+    trailer_mass=(12000 + 20000 + 34000) * LB,   # combination, at the legal axle limits
+    trailer_front_fraction=12000 / 66000,
+    trailer_fraction=34000 / 66000,
+    trailer_cg_height=1.8,
+    trailer_wheelbase=12.5,
+    front_wheel_load=12000 / 2 * LB,    # legal maximum per wheel end, for the brake sizing [kg]
+    rear_wheel_load=20000 / 2 * LB,
+    trailer_wheel_load=34000 / 4 * LB,
+    lock_mu=0.9,                        # friction at which 100 psi locks the legal load (sizing rule)
+    radius=0.5,
+    front_inertia=10.0,
+    rear_inertia=20.0,
+    ebs_area=80e-6,                     # EBS axle valve seat areas [m^2] (assumed)
+    rig=False,                          # the two-wheel-end rig instead of the full tractor
+    rig_apply_area=60e-6,               # the rig's brake valve area [m^2] (assumed)
+)
+
+FRONT, REAR = ("fl", "fr"), ("rl", "rr")
+
+
+def _gain(chamber, wheel_load, radius, mu, slack=Wheel.Params.model_fields["slack_length"].default):
+    """Brake gain that makes 100 psi lock ``wheel_load`` [kg] at ``mu`` (the sizing rule)."""
+    q = chamber.params
+    p = psig(100.0)
+    x = chamber.equilibrium_stroke(p)
+    force = q.area * (p - q.p_atm) - q.spring_rate * x - q.spring_preload
+    return mu * wheel_load * G * radius / (force * slack)
+
+
+def _ebs_tractor(c) -> netsim.Network:
+    """The bobtail's air system with electronic control: the foot valve, its
+    control lines, the relay valve and the quick release valve are replaced by
+    one electro-pneumatic axle valve per axle (a :class:`ProportionalValve`,
+    command from :class:`EBSController`) mounted near the axle and fed from
+    its circuit tank; tanks, lines, modulators, hoses and chambers as
+    :mod:`layouts.bobtail` (its defaults)."""
+    from components import BrakeChamber, CheckValve, Line, SolenoidModulator
+
+    b = bobtail.DEFAULTS
+    T = b["temperature"]
+    net = netsim.Network("bobtail_ebs", meta={"vehicle": "tractor"})
+    chambers = {w: getattr(BrakeChamber, b["front_chamber"] if w in FRONT else b["rear_chamber"])(
+        f"chamber_{w}", temperature=T) for w in FRONT + REAR}
+    v_ch = sum(ch.params.dead_volume + ch.params.area * ch.params.stroke for ch in chambers.values())
+    p0 = b["tank_pressure"]
+    for name in ("wet_tank", "primary_tank", "secondary_tank"):
+        net.add(Reservoir(name, volume=b["reservoir_factor"] * v_ch / 3.0, pressure=p0, temperature=T))
+    net.add(Atmosphere("atm", temperature=T))
+    for circuit in ("primary", "secondary"):
+        net.add(CheckValve(f"check_{circuit}", area=50e-6))
+        net.connect("wet_tank.port", f"check_{circuit}.inlet")
+        net.connect(f"check_{circuit}.outlet", f"{circuit}_tank.port")
+
+    def line(name, length, bore, ends, pressure=101325.0):
+        return net.add(Line(name, length=length, bore=bore, ends=ends, pressure=pressure, temperature=T,
+                            f_max=b["f_max"]))
+
+    for axle, tank, wheels, length in (("front", "secondary_tank", FRONT, b["front_control_length"]),
+                                        ("rear", "primary_tank", REAR, b["relay_supply_length"])):
+        line(f"line_ebs_{axle}", length, b["supply_bore"], "flow-volume", p0)
+        net.connect(f"{tank}.port", f"line_ebs_{axle}.a")
+        net.add(ProportionalValve(f"ebs_{axle}", supply_area=c["ebs_area"], exhaust_area=c["ebs_area"],
+                                  underlap=0.005))
+        net.connect(f"line_ebs_{axle}.b", f"ebs_{axle}.supply")
+        net.connect(f"ebs_{axle}.exhaust", "atm.port")
+        net.add(Reservoir(f"{axle}_tee", volume=0.05e-3, pressure=101325.0, temperature=T))
+        net.connect(f"ebs_{axle}.delivery", f"{axle}_tee.port")
+        for w in wheels:
+            net.add(SolenoidModulator(f"mod_{w}", supply_area=b["modulator_supply_area"],
+                                      exhaust_area=b["modulator_exhaust_area"], lag=c["modulator_lag"]))
+            net.connect(f"{axle}_tee.port", f"mod_{w}.supply")
+            net.connect(f"mod_{w}.exhaust", "atm.port")
+            line(f"hose_{w}", b["chamber_hose_length"], b["hose_bore"], "volume-flow")
+            net.connect(f"mod_{w}.delivery", f"hose_{w}.a")
+            net.add(chambers[w])
+            net.connect(f"hose_{w}.b", f"chamber_{w}.port")
+    return net
+
+
+def _rig(c) -> netsim.Network:
+    """A two-wheel-end rig (one front, one rear wheel end of a half vehicle):
+    tank -> apply orifice (input ``apply.opening``, the brake valve) -> tee ->
+    two ABS modulators -> Type 24 / Type 30 chambers, no lines. Fast (about
+    20 states): for tests and parameter sweeps."""
+    from components import BrakeChamber, Orifice, SolenoidModulator
+
+    b = bobtail.DEFAULTS
+    net = netsim.Network("rig", meta={"vehicle": "tractor"})
+    chambers = {"fl": BrakeChamber.type24("chamber_fl"), "rl": BrakeChamber.type30("chamber_rl")}
+    v_ch = sum(ch.params.dead_volume + ch.params.area * ch.params.stroke for ch in chambers.values())
+    net.add(Reservoir("tank", volume=b["reservoir_factor"] * v_ch, pressure=b["tank_pressure"]))
+    net.add(Atmosphere("atm"))
+    net.add(Orifice("apply", area=c["rig_apply_area"]))
+    net.add(Reservoir("tee", volume=0.1e-3, pressure=101325.0))
+    net.connect("tank.port", "apply.a")
+    net.connect("apply.b", "tee.port")
+    for w, ch in chambers.items():
+        net.add(SolenoidModulator(f"mod_{w}", supply_area=b["modulator_supply_area"],
+                                  exhaust_area=b["modulator_exhaust_area"], lag=c["modulator_lag"]))
+        net.connect("tee.port", f"mod_{w}.supply")
+        net.connect(f"mod_{w}.exhaust", "atm.port")
+        net.add(ch)
+        net.connect(f"mod_{w}.delivery", f"chamber_{w}.port")
+    return net
+
+
+def build(**overrides) -> netsim.Network:
+    """The tractor (or tractor-trailer) with vehicle, wheels and links; keyword
+    overrides of :data:`DEFAULTS`."""
+    c = merged("stopping.build", DEFAULTS, overrides)
+    if c["control"] not in ("pneumatic", "ebs"):
+        raise netsim.ParameterError(f"stopping.build: control must be 'pneumatic' or 'ebs', not {c['control']!r}")
+    if c["speed"] <= 0:
+        raise netsim.ParameterError(f"stopping.build: speed must be positive, not {c['speed']}")
+    if c["trailer"] and c["control"] == "ebs":
+        raise netsim.ParameterError("stopping.build: control='ebs' is built for the bobtail only (trailer=False)")
+    ends = FRONT + REAR
+    if c["rig"]:
+        net = _rig(c)
+        ends = ("fl", "rl")
+        vehicle = Vehicle("vehicle", mass=c["mass"] / 2, front_fraction=c["front_fraction"],
+                          cg_height=c["cg_height"], wheelbase=c["wheelbase"], speed=c["speed"],
+                          front_wheels=1, rear_wheels=1)
+    elif c["trailer"]:
+        net = tractor_trailer.build(modulator_lag=c["modulator_lag"])
+        vehicle = Vehicle("vehicle", mass=c["trailer_mass"], front_fraction=c["trailer_front_fraction"],
+                          trailer_fraction=c["trailer_fraction"], cg_height=c["trailer_cg_height"],
+                          wheelbase=c["trailer_wheelbase"], trailer=True, speed=c["speed"],
+                          trailer_wheels=len(trailer_layout.CHAMBERS))
+    else:
+        net = _ebs_tractor(c) if c["control"] == "ebs" else bobtail.build(modulator_lag=c["modulator_lag"])
+        vehicle = Vehicle("vehicle", mass=c["mass"], front_fraction=c["front_fraction"],
+                          cg_height=c["cg_height"], wheelbase=c["wheelbase"], speed=c["speed"])
+    if c["rig"] and c["control"] == "ebs":
+        raise netsim.ParameterError("stopping.build: control='ebs' is built for the bobtail only (rig=False)")
+    net.name = "stopping_" + ("rig" if c["rig"] else "tractor_trailer" if c["trailer"] else "bobtail")
+    if c["control"] == "ebs":
+        net.name += "_ebs"
+    net.add(vehicle)
+    right = c["surface_right"] or c["surface"]
+    wheels = {}
+    for w in ends:
+        ch = net[f"chamber_{w}"]
+        front = w in FRONT
+        load = c["front_wheel_load"] if front else c["rear_wheel_load"]
+        wheels[f"wheel_{w}"] = (ch, "front" if front else "rear", load,
+                                c["front_inertia"] if front else c["rear_inertia"], w.endswith("r"))
+    if c["trailer"]:
+        for w in trailer_layout.CHAMBERS:
+            ch = net[f"trailer_chamber_{w}"]
+            wheels[f"trailer_wheel_{w}"] = (ch, "trailer", c["trailer_wheel_load"], c["rear_inertia"],
+                                            w.startswith("r"))
+    for name, (ch, port, load, inertia, is_right) in wheels.items():
+        net.add(Wheel(name, surface=right if is_right else c["surface"], speed=c["speed"], radius=c["radius"],
+                      inertia=inertia, brake_gain=_gain(ch, load, c["radius"], c["lock_mu"])))
+        net.connect(f"{name}.road", f"vehicle.{port}")
+        net.link(f"{ch.name}.force", f"{name}.push_force")
+    modulators = {f"mod_{w}": [f"wheel_{w}"] for w in ends}
+    if c["trailer"]:
+        modulators["trailer_relay_modulator"] = [f"trailer_wheel_{w}" for w in trailer_layout.CHAMBERS]
+    tanks = [n for n in ("tank", "wet_tank", "primary_tank", "secondary_tank", "trailer_tank") if n in net]
+    net.meta["stopping"] = {"ends": ends, "modulators": modulators, "wheels": list(wheels), "tanks": tanks,
+                            "control": c["control"], "surface": c["surface"], "surface_right": right,
+                            "speed": c["speed"], "trailer": c["trailer"]}
+    return net
+
+
+def controllers(net, abs: bool = True, period: float = 1e-3, v_stop: float = 0.1, **abs_params):
+    """The controllers of a stop: a :class:`ThresholdABS` per modulator (if
+    ``abs``; select-low over the trailer's wheels) and a
+    :class:`~netsim.controllers.StopWhen` ending the run when the vehicle
+    speed falls below ``v_stop`` [m/s]."""
+    out = []
+    if abs:
+        for mod, wheels in net.meta["stopping"]["modulators"].items():
+            out.append(ThresholdABS(mod, wheels, period=period, **abs_params))
+    out.append(StopWhen("vehicle.v", below=v_stop, period=period))
+    return out
+
+
+@dataclass
+class StopReport:
+    """Metrics of a stop (:func:`metrics`) and the run behind it."""
+
+    distance: float          #: stopping distance from the brake application [m]
+    time: float              #: stopping time from the brake application [s]
+    peak_slip: float         #: largest wheel slip above the ABS cut-out speed [-]
+    mean_slip: float         #: time and wheel average of the slip while braking above the cut-out speed [-]
+    lockups: int             #: wheel lock-up events above the cut-out speed (slip rising through 0.9)
+    air: float               #: air drawn from the tanks [kg]
+    cycles: int              #: modulator exhaust cycles (all modulators)
+    stopped: bool            #: the vehicle came to rest within t_end
+    mean_decel: float        #: v0 / time [m/s^2]
+    ideal_distance: float    #: friction-limited stop v0^2 / (2 mu_peak g) on the lower-friction side [m]
+    result: netsim.Result = field(repr=False)
+
+    def row(self) -> dict:
+        """The metrics as a dict (no result)."""
+        return {k: getattr(self, k) for k in ("distance", "time", "peak_slip", "mean_slip", "lockups", "air",
+                                               "cycles", "stopped", "mean_decel", "ideal_distance")}
+
+
+def ideal_stop(speed: float, mu: float) -> float:
+    """Friction-limited stopping distance ``v^2 / (2 mu g)`` [m].
+
+    >>> round(ideal_stop(80 / 3.6, 1.17), 1)
+    21.5
+    """
+    return speed ** 2 / (2.0 * mu * G)
+
+
+def metrics(net, res: netsim.Result, t_apply: float, v_cut: float = 1.5) -> StopReport:
+    """Stopping distance and time, slip, lock-ups, air and modulator cycles of a stop.
+
+    Parameters
+    ----------
+    net : netsim.Network
+        A :func:`build` network.
+    res : netsim.Result
+        Its run (from :func:`run` or ``net.simulate``).
+    t_apply : float
+        Time of the brake application [s].
+    v_cut : float
+        Slip statistics only above this vehicle speed [m/s] (the ABS cut-out).
+    """
+    from components.tyre import peak_friction, surface as surface_coeffs
+
+    info = net.meta["stopping"]
+    t, v = res.time, res["vehicle.v"]
+    after = t >= t_apply
+    stopped = res.stats.get("stopped_at") is not None
+    t_stop = float(t[-1])
+    s_apply = float(np.interp(t_apply, t, res["vehicle.s"]))
+    active = after & (v > v_cut)
+    slips = np.array([res[f"{w}.slip"] for w in info["wheels"]])
+    peak = float(slips[:, active].max()) if active.any() else 0.0
+    mean = float(slips[:, active].mean()) if active.any() else 0.0
+    lock = 0
+    for s in slips:
+        hi = (s > 0.9) & active
+        lock += int(np.count_nonzero(hi[1:] & ~hi[:-1]) + (1 if hi[0] else 0))
+    air = 0.0
+    for tank in info["tanks"]:
+        m = res[f"{tank}.m"]
+        air += float(m[0] - m[-1])
+    cycles = 0
+    for name, (times, values) in getattr(res, "commands", {}).items():
+        if name.endswith(".exhaust"):
+            cycles += int(np.count_nonzero((values[1:] > 0.5) & (values[:-1] < 0.5)))
+    mu_low = min(peak_friction(*surface_coeffs(s))[1] for s in (info["surface"], info["surface_right"]))
+    v0 = float(np.interp(t_apply, t, v))
+    return StopReport(distance=float(res["vehicle.s"][-1]) - s_apply, time=t_stop - t_apply, peak_slip=peak,
+                      mean_slip=mean, lockups=lock, air=air, cycles=cycles, stopped=stopped,
+                      mean_decel=v0 / (t_stop - t_apply) if t_stop > t_apply else 0.0,
+                      ideal_distance=ideal_stop(v0, mu_low), result=res)
+
+
+def run(abs: bool = True, t_end: float = 12.0, t_apply: float = 0.1, output_step: float = 1e-3,
+        period: float = 1e-3, abs_params: dict | None = None, rtol: float = 1e-6, **overrides) -> StopReport:
+    """Build, brake fully at ``t_apply`` and stop; returns the :class:`StopReport`.
+
+    With ``control="pneumatic"`` the foot valve's pedal steps to full travel;
+    with ``control="ebs"`` an :class:`EBSController` commands full pressure
+    (the tank pressure) on both axle valves instead.
+    """
+    net = build(**overrides)
+    ctrls = controllers(net, abs=abs, period=period, **(abs_params or {}))
+    inputs = {}
+    if "apply" in net:
+        inputs["apply.opening"] = netsim.signals.Step(t_apply, 0.0, 1.0)
+    elif net.meta["stopping"]["control"] == "ebs":
+        p_max = net["primary_tank"].params.pressure
+        ctrls.append(EBSController(["ebs_front", "ebs_rear"], demand=lambda t: 1.0 if t >= t_apply else 0.0,
+                                   p_max=p_max, period=period))
+    else:
+        inputs["foot_valve.pedal"] = netsim.signals.Step(t_apply, 0.0, 1.0)
+    res = net.simulate(t_end=t_end, output_step=output_step, inputs=inputs, controllers=ctrls, rtol=rtol)
+    return metrics(net, res, t_apply)
+
+
+SCENARIOS = {
+    "dry-abs": dict(description="80 km/h, dry asphalt, full brake, ABS", run=dict(surface="dry", abs=True)),
+    "dry-no-abs": dict(description="80 km/h, dry asphalt, full brake, no ABS", run=dict(surface="dry", abs=False)),
+    "ice-abs": dict(description="80 km/h, ice, full brake, ABS", run=dict(surface="ice", abs=True, t_end=60.0)),
+    "ice-no-abs": dict(description="80 km/h, ice, full brake, no ABS", run=dict(surface="ice", abs=False, t_end=60.0)),
+    "split-abs": dict(description="80 km/h, dry left / ice right, ABS",
+                      run=dict(surface="dry", surface_right="ice", abs=True, t_end=30.0)),
+    "split-no-abs": dict(description="80 km/h, dry left / ice right, no ABS",
+                         run=dict(surface="dry", surface_right="ice", abs=False, t_end=30.0)),
+    "trailer-dry-abs": dict(description="tractor + loaded trailer, 80 km/h, dry, ABS",
+                            run=dict(trailer=True, surface="dry", abs=True)),
+    "trailer-dry-no-abs": dict(description="tractor + loaded trailer, 80 km/h, dry, no ABS",
+                               run=dict(trailer=True, surface="dry", abs=False)),
+    "ebs-dry-abs": dict(description="80 km/h, dry, EBS axle valves instead of the pneumatic control, ABS",
+                        run=dict(control="ebs", surface="dry", abs=True)),
+}
+"""Named stops: ``run(**SCENARIOS[name]["run"])``."""
