@@ -91,7 +91,7 @@ class ThresholdABS(Controller):
     def __init__(self, modulator: str, wheels: str | Sequence[str], vehicle: str = "vehicle",
                  period: float = 1e-3, slip_exhaust: float = 0.2, slip_reapply: float = 0.08,
                  slip_min: float = 0.1, decel_exhaust: float = 30.0, accel_hold: float = 5.0,
-                 build_pulse: float = 0.01, hold_pulse: float = 0.02, v_min: float = 1.5):
+                 build_pulse: float = 4e-3, hold_pulse: float = 0.03, v_min: float = 1.5):
         self.modulator = modulator
         self.wheels = (wheels,) if isinstance(wheels, str) else tuple(wheels)
         if not self.wheels:
