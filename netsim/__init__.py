@@ -5,7 +5,7 @@ components (``components``) joined port to port into one stiff ODE, integrates
 it and returns named signals.
 """
 
-from . import analysis, gas, linearize, signals, standards, units
+from . import analysis, controllers, gas, linearize, links, signals, standards, units
 from .component import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
 from .errors import InputError, NetsimError, NetworkError, ParameterError, SolverError
 from .linearize import LinearizationWarning, OperatingPoint
@@ -25,6 +25,8 @@ __all__ = [
     "VariableSpec",
     "param",
     "signals",
+    "controllers",
+    "links",
     "gas",
     "units",
     "standards",
