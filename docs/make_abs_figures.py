@@ -5,7 +5,7 @@ Run from the repository root (each part caches its runs under out/abs/ and
 writes docs/abs_results.json; figures go to docs/figures/abs_*.png):
 
     .venv/bin/python docs/make_abs_figures.py              # everything (about 30 min on 2 cores)
-    .venv/bin/python docs/make_abs_figures.py bobtail      # one part: bobtail, trailer, ice, modulators
+    .venv/bin/python docs/make_abs_figures.py bobtail      # one part: bobtail, trailer, wet, ice, modulators
     .venv/bin/python docs/make_abs_figures.py figures      # figures and table from the cache only
 
 Every run is ``layouts.stopping.run(...)``: full brake application at
@@ -49,6 +49,13 @@ RUNS = {
         "trailer_dry_abs": dict(trailer=True, surface="dry", abs=True, t_end=10.0),
         "trailer_dry_no_abs": dict(trailer=True, surface="dry", abs=False, t_end=10.0),
     },
+    "wet": {
+        # a loaded combination's brakes do not lock on dry asphalt (mu 1.17 > the sizing mu 0.9)
+        "trailer_wet_abs": dict(trailer=True, surface="wet", abs=True, t_end=10.0),
+        "trailer_wet_no_abs": dict(trailer=True, surface="wet", abs=False, t_end=10.0),
+        "bobtail_wet_abs": dict(surface="wet", abs=True, t_end=10.0),
+        "bobtail_wet_no_abs": dict(surface="wet", abs=False, t_end=10.0),
+    },
     "ice": {
         # a full 80 km/h stop on ice lasts 45 s: on the two-wheel-end rig
         "rig_ice_abs": dict(rig=True, surface="ice", abs=True, t_end=60.0),
@@ -57,10 +64,21 @@ RUNS = {
     "modulators": {
         "bobtail_dry_abs_lag3": dict(surface="dry", abs=True, t_end=8.0, modulator_lag=3e-3),
         "bobtail_dry_abs_lag10": dict(surface="dry", abs=True, t_end=8.0, modulator_lag=10e-3),
-        "rig_ice40_abs_lag3": dict(rig=True, surface="ice", speed=40 / 3.6, abs=True, t_end=20.0, modulator_lag=3e-3),
-        "rig_ice40_abs_lag10": dict(rig=True, surface="ice", speed=40 / 3.6, abs=True, t_end=20.0, modulator_lag=10e-3),
         "rig_dry_abs_lag3": dict(rig=True, surface="dry", abs=True, t_end=6.0, modulator_lag=3e-3),
         "rig_dry_abs_lag10": dict(rig=True, surface="dry", abs=True, t_end=6.0, modulator_lag=10e-3),
+    },
+    "modulators_tuned": {
+        # the fast valve with its stepped-build pulse halved (4 ms -> 2 ms): the ABS retuned to the valve
+        "bobtail_dry_abs_lag3_pulse2": dict(surface="dry", abs=True, t_end=8.0, modulator_lag=3e-3,
+                                            abs_params=dict(build_pulse=2e-3)),
+        "rig_dry_abs_lag3_pulse2": dict(rig=True, surface="dry", abs=True, t_end=6.0, modulator_lag=3e-3,
+                                        abs_params=dict(build_pulse=2e-3)),
+        "rig_ice40_abs_lag3_pulse2": dict(rig=True, surface="ice", speed=40 / 3.6, abs=True, t_end=30.0,
+                                          modulator_lag=3e-3, abs_params=dict(build_pulse=2e-3)),
+    },
+    "modulators_ice": {
+        "rig_ice40_abs_lag3": dict(rig=True, surface="ice", speed=40 / 3.6, abs=True, t_end=30.0, modulator_lag=3e-3),
+        "rig_ice40_abs_lag10": dict(rig=True, surface="ice", speed=40 / 3.6, abs=True, t_end=30.0, modulator_lag=10e-3),
     },
 }
 
@@ -153,6 +171,9 @@ def figures():
         "bobtail_ebs_dry_abs": "bobtail with EBS axle valves, dry, ABS",
         "trailer_dry_abs": "tractor + loaded trailer, dry, ABS", "trailer_dry_no_abs": "tractor + loaded trailer, dry, no ABS",
         "rig_ice_abs": "two-wheel-end rig, ice, ABS", "rig_ice_no_abs": "two-wheel-end rig, ice, no ABS",
+        "trailer_wet_abs": "tractor + loaded trailer, wet asphalt, ABS",
+        "trailer_wet_no_abs": "tractor + loaded trailer, wet asphalt, no ABS",
+        "bobtail_wet_abs": "bobtail, wet asphalt, ABS", "bobtail_wet_no_abs": "bobtail, wet asphalt, no ABS",
     }
     FIG.mkdir(parents=True, exist_ok=True)
     for name, title in titles.items():
@@ -160,11 +181,12 @@ def figures():
             plot_stop(runs[name], FIG / f"abs_{name}.png", title)
     table = {k: v["row"] for k, v in runs.items()}
     JSON.write_text(json.dumps(table, indent=1, default=float) + "\n")
-    print(f"{'run':26s} {'dist m':>8s} {'time s':>7s} {'peak':>5s} {'mean':>5s} {'locks':>5s} {'air g':>6s} "
-          f"{'cycles':>6s} {'ideal m':>7s} {'wall s':>6s}")
+    print("| run | stopped | distance [m] | time [s] | peak slip | mean slip | lock-ups | air [g] | cycles | ideal [m] | wall [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for k, r in table.items():
-        print(f"{k:26s} {r['distance']:8.2f} {r['time']:7.2f} {r['peak_slip']:5.2f} {r['mean_slip']:5.3f} "
-              f"{r['lockups']:5d} {r['air'] * 1e3:6.1f} {r['cycles']:6d} {r['ideal_distance']:7.1f} {r['wall_time']:6.0f}")
+        ideal = "-" if "split" in k else f"{r['ideal_distance']:.1f}"
+        print(f"| `{k}` | {'yes' if r['stopped'] else 'no'} | {r['distance']:.2f} | {r['time']:.2f} | {r['peak_slip']:.2f} | {r['mean_slip']:.3f} | "
+              f"{r['lockups']} | {r['air'] * 1e3:.1f} | {r['cycles']} | {ideal} | {r['wall_time']:.0f} |")
 
 
 if __name__ == "__main__":

@@ -522,7 +522,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
     stop_reason = None
     try:
         for te, is_edge, is_out, ctrl in events:
-            if started and te > t_cur:
+            if started and te > t_cur and n_states:
                 try:
                     with np.errstate(all="ignore"):
                         x = stepper.advance(te)
