@@ -363,5 +363,15 @@ SCENARIOS = {
                                run=dict(trailer=True, surface="dry", abs=False)),
     "ebs-dry-abs": dict(description="80 km/h, dry, EBS axle valves instead of the pneumatic control, ABS",
                         run=dict(control="ebs", surface="dry", abs=True)),
+    "trailer-wet-abs": dict(description="tractor + loaded trailer, 80 km/h, wet asphalt, ABS",
+                            run=dict(trailer=True, surface="wet", abs=True)),
+    "trailer-wet-no-abs": dict(description="tractor + loaded trailer, 80 km/h, wet asphalt, no ABS",
+                               run=dict(trailer=True, surface="wet", abs=False)),
+    "rig-ice-abs": dict(description="two-wheel-end rig, 80 km/h, ice, ABS",
+                        run=dict(rig=True, surface="ice", abs=True, t_end=60.0)),
+    "rig-ice-no-abs": dict(description="two-wheel-end rig, 80 km/h, ice, no ABS",
+                           run=dict(rig=True, surface="ice", abs=False, t_end=60.0)),
 }
-"""Named stops: ``run(**SCENARIOS[name]["run"])``."""
+"""Named stops: ``run(**SCENARIOS[name]["run"])``. An 80 km/h stop on ice
+lasts about 45 s of simulated time: minutes of wall time on the two-wheel-end
+rig, much longer on the bobtail (the ``ice-*`` and ``split-*`` entries)."""

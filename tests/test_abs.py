@@ -132,8 +132,8 @@ def test_faster_modulator_stops_no_longer_and_uses_no_more_air():
     3 ms, physics.md sec. 6: fast chamber-mounted valves) and a conventional
     one (10 ms): the fast one ends slower (it decelerated more, so its stop is
     no longer: v is monotone in the stop) and draws no more air. On dry
-    asphalt the same threshold ABS with the fast valve cycles less deeply and
-    stops about 0.3 % longer (docs/abs_modulator_comparison.md): the claim is
+    asphalt the distance changes by less than 0.5 % either way (a 15 m/s
+    stop: fast 0.35 % longer; docs/abs_modulator_comparison.md): the claim is
     tested where ABS matters, on ice."""
     fast = stopping.run(rig=True, surface="ice", abs=True, speed=10.0, modulator_lag=3e-3, t_end=1.2)
     slow = stopping.run(rig=True, surface="ice", abs=True, speed=10.0, modulator_lag=10e-3, t_end=1.2)
@@ -205,5 +205,8 @@ def test_stopping_layouts_build():
     assert net["wheel_fr"].params.c1 == pytest.approx(0.05) and net["wheel_fl"].params.c1 > 1.0
     with pytest.raises(netsim.ParameterError, match="unknown override"):
         stopping.build(sped=10.0)
+    run_keys = {"abs", "t_end", "t_apply", "output_step", "period", "abs_params", "rtol"}
+    for name, sc in stopping.SCENARIOS.items():   # every named stop builds
+        stopping.build(**{k: v for k, v in sc["run"].items() if k not in run_keys})
     with pytest.raises(netsim.ParameterError, match="bobtail only"):
         stopping.build(trailer=True, control="ebs")
