@@ -22,12 +22,13 @@ through quantity the longitudinal tyre force into the wheel [N] (``m``), ``H``
 unused (0)."""
 
 # default brake gain: sized so that a Type 30 chamber at 100 psi gauge
-# (A_p * 100 psi - F_0 - K_s x ~ 13.3 kN at the push rod) with a 5.5 in slack
-# adjuster gives 20 kN m, the torque that locks a 20,000 lb axle's wheel end
-# (4536 kg, 44.5 kN) at mu = 0.9 with a 0.5 m tyre (assumed: brakes of a
-# loaded axle are sized to lock near the best road friction at full pressure)
+# (A_p * 100 psi - F_0 - K_s x = 12.6 kN at the push rod, BrakeChamber.type30
+# at its 1.75 in stroke) with a 5.5 in slack adjuster gives 20 kN m, the torque
+# that locks a 20,000 lb axle's wheel end (4536 kg, 44.5 kN) at mu = 0.9 with a
+# 0.5 m tyre (assumed: brakes of a loaded axle are sized to lock near the best
+# road friction at full pressure); layouts.stopping applies the same rule per axle
 _SLACK = 5.5 * INCH
-_GAIN = 0.9 * 4535.9 * 9.80665 * 0.5 / (13345.0 * _SLACK)
+_GAIN = 0.9 * 4535.9 * 9.80665 * 0.5 / (12624.0 * _SLACK)
 
 
 class WheelParams(Parameters):
@@ -50,8 +51,8 @@ class WheelParams(Parameters):
         _GAIN, unit="-", gt=0.0,
         doc="Brake gain G: brake torque = G * push-rod force * slack_length (for an S-cam drum brake "
             "G = C* r_drum / (2 r_cam), C* the shoe factor; for a disc brake the caliper ratio times "
-            "2 mu_pad r_eff / lever). Assumed 10.7: a Type 30 at 100 psi with a 5.5 in slack gives "
-            "20 kN m, the torque that locks a 20,000 lb axle's wheel end at mu = 0.9 on a 0.5 m tyre")
+            "2 mu_pad r_eff / lever). Assumed 11.35: a Type 30 at 100 psi (12.6 kN) with a 5.5 in slack "
+            "gives 20 kN m, the torque that locks a 20,000 lb axle's wheel end at mu = 0.9 on a 0.5 m tyre")
     c1: float = param(1.2801, unit="-", ge=0.0, doc="Burckhardt c1 (default dry asphalt, Burckhardt 1993)")
     c2: float = param(23.99, unit="-", gt=0.0, doc="Burckhardt c2")
     c3: float = param(0.52, unit="-", ge=0.0, doc="Burckhardt c3")

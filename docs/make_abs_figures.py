@@ -180,11 +180,14 @@ def figures():
         if name in runs:
             plot_stop(runs[name], FIG / f"abs_{name}.png", title)
     table = {k: v["row"] for k, v in runs.items()}
+    for r in table.values():  # the friction-limited stop, by the current definition
+        kw = r["kwargs"]
+        r["ideal_distance"] = stopping.ideal_for(kw.get("speed", V80), kw.get("surface", "dry"), kw.get("surface_right"))
     JSON.write_text(json.dumps(table, indent=1, default=float) + "\n")
     print("| run | stopped | distance [m] | time [s] | peak slip | mean slip | lock-ups | air [g] | cycles | ideal [m] | wall [s] |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for k, r in table.items():
-        ideal = "-" if "split" in k else f"{r['ideal_distance']:.1f}"
+        ideal = f"{r['ideal_distance']:.1f}"
         print(f"| `{k}` | {'yes' if r['stopped'] else 'no'} | {r['distance']:.2f} | {r['time']:.2f} | {r['peak_slip']:.2f} | {r['mean_slip']:.3f} | "
               f"{r['lockups']} | {r['air'] * 1e3:.1f} | {r['cycles']} | {ideal} | {r['wall_time']:.0f} |")
 

@@ -53,7 +53,8 @@ from layouts._common import merged
 from netsim.controllers import StopWhen
 from netsim.units import LBF, psig
 
-__all__ = ["DEFAULTS", "SCENARIOS", "build", "controllers", "run", "metrics", "StopReport", "ideal_stop"]
+__all__ = ["DEFAULTS", "SCENARIOS", "build", "controllers", "run", "metrics", "StopReport", "ideal_stop",
+           "ideal_for"]
 
 LB = LBF / G  # one pound mass [kg]
 
@@ -261,7 +262,7 @@ class StopReport:
     cycles: int              #: modulator exhaust cycles (all modulators)
     stopped: bool            #: the vehicle came to rest within t_end
     mean_decel: float        #: v0 / time [m/s^2]
-    ideal_distance: float    #: friction-limited stop v0^2 / (2 mu_peak g) on the lower-friction side [m]
+    ideal_distance: float    #: friction-limited stop v0^2 / (2 mu_peak g) (split: mean of the sides' peaks) [m]
     result: netsim.Result = field(repr=False)
 
     def row(self) -> dict:
@@ -279,6 +280,20 @@ def ideal_stop(speed: float, mu: float) -> float:
     return speed ** 2 / (2.0 * mu * G)
 
 
+def ideal_for(speed: float, surface: str, surface_right: str | None = None) -> float:
+    """Friction-limited stop [m] on a surface, or on split friction with each
+    side at its own peak friction carrying half the weight:
+    ``v^2 / (2 g (mu_left + mu_right) / 2)``.
+
+    >>> round(ideal_for(80 / 3.6, "dry", "ice"), 1)
+    41.3
+    """
+    from components.tyre import peak_friction, surface as coeffs
+
+    mu = 0.5 * (peak_friction(*coeffs(surface))[1] + peak_friction(*coeffs(surface_right or surface))[1])
+    return ideal_stop(speed, mu)
+
+
 def metrics(net, res: netsim.Result, t_apply: float, v_cut: float = 1.5) -> StopReport:
     """Stopping distance and time, slip, lock-ups, air and modulator cycles of a stop.
 
@@ -293,8 +308,6 @@ def metrics(net, res: netsim.Result, t_apply: float, v_cut: float = 1.5) -> Stop
     v_cut : float
         Slip statistics only above this vehicle speed [m/s] (the ABS cut-out).
     """
-    from components.tyre import peak_friction, surface as surface_coeffs
-
     info = net.meta["stopping"]
     t, v = res.time, res["vehicle.v"]
     after = t >= t_apply
@@ -317,12 +330,11 @@ def metrics(net, res: netsim.Result, t_apply: float, v_cut: float = 1.5) -> Stop
     for name, (times, values) in getattr(res, "commands", {}).items():
         if name.endswith(".exhaust"):
             cycles += int(np.count_nonzero((values[1:] > 0.5) & (values[:-1] < 0.5)))
-    mu_low = min(peak_friction(*surface_coeffs(s))[1] for s in (info["surface"], info["surface_right"]))
     v0 = float(np.interp(t_apply, t, v))
     return StopReport(distance=float(res["vehicle.s"][-1]) - s_apply, time=t_stop - t_apply, peak_slip=peak,
                       mean_slip=mean, lockups=lock, air=air, cycles=cycles, stopped=stopped,
                       mean_decel=v0 / (t_stop - t_apply) if t_stop > t_apply else 0.0,
-                      ideal_distance=ideal_stop(v0, mu_low), result=res)
+                      ideal_distance=ideal_for(v0, info["surface"], info["surface_right"]), result=res)
 
 
 def run(abs: bool = True, t_end: float = 12.0, t_apply: float = 0.1, output_step: float = 1e-3,

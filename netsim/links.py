@@ -17,7 +17,9 @@ Evaluation order inside one right-hand-side call (:meth:`Assembly.evaluate`):
    same ``x, u, P, T, m, H``) is written into the target's input slot,
 4. ``derivatives`` (and, for stored results, ``outputs``) of all groups.
 
-So a linked input is seen by the target's ``derivatives`` and ``outputs``
+The values are written into the input array passed to ``evaluate`` (its
+linked slots; every caller passes a working copy or the segment's own
+array). So a linked input is seen by the target's ``derivatives`` and ``outputs``
 kernels, not by its ``node_state`` or ``port_flows``: a component meant to be
 a link target must use such an input only in those two kernels (``Wheel``
 uses ``push_force`` only in its derivatives and outputs). A linked input
