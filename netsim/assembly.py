@@ -194,6 +194,12 @@ class Assembly:
 
         self.jac_sparsity = self._sparsity()
         self._plan = self._make_plan()
+        # signal links (netsim.links): resolved here, applied in evaluate()
+        from .links import LinkPlan, links_of
+
+        self.links = LinkPlan(self) if links_of(network) else None
+        if self.links is not None:
+            self.jac_sparsity = self.links.extend_sparsity(self, self.jac_sparsity)
         self.nfev = 0
         self._crhs = False  # the compiled rhs: False = not tried yet, None = not available
 
@@ -333,13 +339,20 @@ class Assembly:
         """Evaluate the kernels on a linearization branch inside the block: ``g.branch = label``
         for every group whose component type declares ``label`` in its ``branches``."""
         old = [g.branch for g in self.groups]
+        old_compiled = self.__dict__.get("compiled")
         for g in self.groups:
             g.branch = label if label in g.cls.branches else None
+        if any(g.branch for g in self.groups):
+            self.compiled = False  # the compiled kernels implement the full model only
         try:
             yield self
         finally:
             for g, b in zip(self.groups, old):
                 g.branch = b
+            if old_compiled is None:
+                self.__dict__.pop("compiled", None)
+            else:
+                self.compiled = old_compiled
 
     def _u(self, g: Group, u: np.ndarray) -> dict:
         # each input's slots are contiguous (assigned component by component): views, no copies
@@ -353,9 +366,9 @@ class Assembly:
         with ``derivatives=False`` (outputs only) ``dx`` is None and the
         ``derivatives`` kernels are not run.
         """
-        if x.ndim == 1 and not want_outputs:
+        if x.ndim == 1 and not want_outputs and self.links is None:
             return self._evaluate1(x, u)
-        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64:
+        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64 and self.links is None:
             c = self._crhs
             if c is False:
                 c = self._crhs = self._compiled_rhs()
@@ -395,6 +408,10 @@ class Assembly:
         else:
             mn = -(self._flow_matrix @ mflow.T).T
             hn = -(self._flow_matrix @ hflow.T).T
+        if self.links is not None:  # linked inputs, seen by derivatives and outputs
+            self.links.apply(self, x, u, {id(r[0]): xs[i] for i, r in enumerate(plan)},
+                             {id(r[0]): us[i] for i, r in enumerate(plan)},
+                             {id(r[0]): PT[i] for i, r in enumerate(plan)}, mflow, hflow, mn, hn)
         dx = np.empty(x.shape)
         outputs = {} if want_outputs else None
         for i, (g, cls, states, _, _, _, _, net, (o, ns, n)) in enumerate(plan):
