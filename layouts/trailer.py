@@ -140,6 +140,9 @@ class TestReservoir(Reservoir):
     tags = frozenset({"gladhand_test_reservoir"})
 
 
+netsim.serialize.register(TestReservoir)  # loadable from network files (netsim.load)
+
+
 SCENARIOS = {
     "control-leak": dict(
         description="a 30 mm^2 leak at the control gladhand (a torn seal): slower, lower application",

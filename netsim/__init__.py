@@ -6,11 +6,14 @@ it and returns named signals.
 """
 
 from . import analysis, gas, linearize, signals, standards, units
+from . import metrics, serialize, variants
 from .component import Component, InputSpec, Parameters, PortSpec, StateSpec, VariableSpec, param
 from .errors import InputError, NetsimError, NetworkError, ParameterError, SolverError
 from .linearize import LinearizationWarning, OperatingPoint
 from .network import Network
 from .results import Result
+from .serialize import load
+from .study import Study, grid, samples
 
 __version__ = "0.1.0"
 
@@ -37,4 +40,11 @@ __all__ = [
     "ParameterError",
     "InputError",
     "SolverError",
+    "load",
+    "serialize",
+    "variants",
+    "metrics",
+    "Study",
+    "grid",
+    "samples",
 ]

@@ -198,6 +198,44 @@ class Network:
     def input_names(self) -> tuple[str, ...]:
         return self.assemble().input_names
 
+    # ------------------------------------------- variants and files (netsim.variants, netsim.serialize)
+    def with_params(self, changes: dict[str, Any]) -> "Network":
+        """A new validated network with ``{"component.parameter": value}`` changed (this one untouched)."""
+        from .variants import with_params
+
+        return with_params(self, changes)
+
+    def replace(self, name: str, component: Component) -> "Network":
+        """A new validated network with component ``name`` swapped for ``component`` (this one untouched)."""
+        from .variants import replace
+
+        return replace(self, name, component)
+
+    def to_dict(self) -> dict:
+        """The network as plain data (components, parameters, connections, meta); see :mod:`netsim.serialize`."""
+        from .serialize import to_dict
+
+        return to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Network":
+        """A validated network from :meth:`to_dict`'s data; see :mod:`netsim.serialize`."""
+        from .serialize import from_dict
+
+        return from_dict(d)
+
+    def save(self, path, format: str | None = None):
+        """Write the network to a YAML (.yaml, .yml) or JSON (.json) file; read it with ``netsim.load``."""
+        from .serialize import save
+
+        return save(self, path, format=format)
+
+    def __getstate__(self):
+        # pickling (to ship a network to worker processes) drops the assembly cache; it is rebuilt there
+        state = self.__dict__.copy()
+        state["_assembly"] = None
+        return state
+
     # ------------------------------------------------------- linear analysis
     def operating_point(self, inputs=None, initial=None, t: float = 0.0, solve: bool = True, tol: float = 1e-10):
         """The steady state for constant ``inputs`` (solved, with its residual), or

@@ -1,0 +1,160 @@
+"""Variants of a network: changed parameters and swapped components.
+
+``net.with_params({"relay.crack_pressure": 40e3})`` and
+``net.replace("relay", RelayValve("relay", ...))`` return a *new*, validated
+network; the original is untouched. Components hold no simulation values
+(only their frozen pydantic parameters), so a variant copies the untouched
+components, rebuilds the changed ones through their class (all validation,
+cross-parameter checks included, runs again) and joins the same ports in
+the same order. Every bad name or value is an error before anything runs.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+from typing import Any, Mapping
+
+from .component import Component
+from .errors import NetworkError, ParameterError
+
+__all__ = ["with_params", "replace", "apply_variant", "check_variant"]
+
+
+def _suggest(name: str, options) -> str:
+    close = difflib.get_close_matches(name, list(options), n=3)
+    return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
+
+
+def _split(net, key: Any) -> tuple[str, str]:
+    if not isinstance(key, str) or key.count(".") != 1:
+        raise ParameterError(f"network {net.name!r}: a parameter is named 'component.parameter', not {key!r}")
+    cname, pname = key.split(".")
+    if cname not in net:
+        raise NetworkError(f"network {net.name!r}: no component named {cname!r} (in {key!r})"
+                           + _suggest(cname, [c.name for c in net]))
+    return cname, pname
+
+
+def _check_param(net, comp_cls, cname: str, pname: str, key: str) -> None:
+    fields = comp_cls.Params.model_fields
+    if pname not in fields:
+        raise ParameterError(f"network {net.name!r}: {comp_cls.__name__} {cname!r} has no parameter {pname!r} "
+                             f"(in {key!r}){_suggest(pname, fields)} (parameters: {', '.join(fields)})")
+
+
+def _rebuild(net, components: list[Component]):
+    from .network import Network
+
+    new = Network(net.name, meta=copy.deepcopy(net.meta))
+    for c in components:
+        new.add(c)
+    for _, _, data in net.graph.edges(data=True):
+        a, b = data["ends"]
+        new.connect(a, b)
+    new.validate()
+    return new
+
+
+def _rebuilt_component(comp: Component, changes: dict[str, Any]) -> Component:
+    # the parameters given at construction (some components reject options that do not apply to
+    # their model even at the default value, e.g. a lumped Line's ``tau``), then the changes
+    p = comp.params
+    params = {k: getattr(p, k) for k in type(p).model_fields if k in p.model_fields_set}
+    params.update(changes)
+    return type(comp)(comp.name, **params)
+
+
+def with_params(net, changes: Mapping[str, Any]):
+    """A copy of ``net`` with parameters changed: ``{"component.parameter": value}``.
+
+    Raises
+    ------
+    NetworkError
+        An unknown component.
+    ParameterError
+        An unknown parameter, or a value the component's model rejects (out of
+        bounds, wrong type, failing a cross-parameter check).
+    """
+    if not isinstance(changes, Mapping):
+        raise ParameterError(f"network {net.name!r}: with_params() takes a dict of 'component.parameter': value")
+    by_comp: dict[str, dict[str, Any]] = {}
+    for key, value in changes.items():
+        cname, pname = _split(net, key)
+        _check_param(net, type(net[cname]), cname, pname, key)
+        by_comp.setdefault(cname, {})[pname] = value
+    comps = [_rebuilt_component(c, by_comp[c.name]) if c.name in by_comp else copy.copy(c) for c in net]
+    return _rebuild(net, comps)
+
+
+def replace(net, name: str, component: Component):
+    """A copy of ``net`` with component ``name`` swapped for ``component``.
+
+    The new component must carry the same name and have every port the old
+    one is connected by (it may be of another class).
+    """
+    if name not in net:
+        raise NetworkError(f"network {net.name!r}: no component named {name!r} to replace"
+                           + _suggest(name, [c.name for c in net]))
+    if not isinstance(component, Component):
+        raise NetworkError(f"network {net.name!r}: replace({name!r}, ...) takes a component, not "
+                           f"{type(component).__name__}")
+    if component.name != name:
+        raise NetworkError(f"network {net.name!r}: the replacement for {name!r} is named {component.name!r}; "
+                           f"give it the same name")
+    old = net[name]
+    used = set()
+    for _, _, data in net.graph.edges(name, data=True):
+        for end in data["ends"]:
+            if end.split(".")[0] == name:
+                used.add(end.split(".")[1])
+    have = {p.name: p.kind for p in component.port_specs()}
+    oldk = {p.name: p.kind for p in old.port_specs()}
+    missing = sorted(p for p in used if p not in have)
+    if missing:
+        raise NetworkError(f"network {net.name!r}: replacement {type(component).__name__} {name!r} has no port(s) "
+                           f"{', '.join(missing)} used by the connections of {type(old).__name__} {name!r} "
+                           f"(its ports: {', '.join(have) or 'none'})")
+    changed = sorted(p for p in used if have[p] != oldk[p])
+    if changed:
+        raise NetworkError(f"network {net.name!r}: replacement {type(component).__name__} {name!r}: port(s) "
+                           + ", ".join(f"{p} is a {have[p]} port, was {oldk[p]}" for p in changed))
+    comps = [copy.copy(component) if c.name == name else copy.copy(c) for c in net]
+    return _rebuild(net, comps)
+
+
+def check_variant(net, spec: Mapping[str, Any]) -> None:
+    """Check the *names* in a variant spec against ``net`` (values are checked when it is built).
+
+    A spec maps ``"component.parameter"`` to a value and ``"component"`` to a
+    replacement :class:`Component`; a parameter of a replaced component is
+    checked against the replacement's class.
+    """
+    if not isinstance(spec, Mapping):
+        raise ParameterError(f"a variant is a dict of 'component.parameter': value (or 'component': Component), "
+                             f"not {type(spec).__name__}")
+    for key, value in spec.items():
+        if isinstance(key, str) and "." not in key:
+            if not isinstance(value, Component):
+                raise ParameterError(f"variant key {key!r}: a component name takes a replacement Component, "
+                                     f"not {type(value).__name__} (parameters are 'component.parameter')")
+            if key not in net:
+                raise NetworkError(f"network {net.name!r}: no component named {key!r} to replace"
+                                   + _suggest(key, [c.name for c in net]))
+            continue
+        cname, pname = _split(net, key)
+        cls = type(spec[cname]) if isinstance(spec.get(cname), Component) else type(net[cname])
+        _check_param(net, cls, cname, pname, key)
+
+
+def apply_variant(net, spec: Mapping[str, Any]):
+    """The variant of ``net`` described by ``spec`` (replacements first, then parameters)."""
+    check_variant(net, spec)
+    out = net
+    for key, value in spec.items():
+        if "." not in key:
+            out = replace(out, key, value)
+    params = {k: v for k, v in spec.items() if "." in k}
+    if params or out is net:
+        out = with_params(out, params)
+    return out
