@@ -196,6 +196,41 @@ def _cmd_bode(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    """``netsim sweep study.yaml``: run a study file, print the table, write CSV and plot(s)."""
+    import pandas as pd
+
+    from .study_file import load_study
+
+    study, opts = load_study(args.study)
+    print(f"{study!r}; executor {args.executor or ('dask' if args.address else 'local')}")
+    df = study.run(executor=args.executor, address=args.address, workers=args.workers,
+                   progress=not args.no_progress)
+    with pd.option_context("display.max_rows", 200, "display.max_columns", 50, "display.width", 160,
+                           "display.max_colwidth", 60):
+        print(df.to_string(index=False))
+    failed = int((df["error"] != "").sum())
+    print(f"{len(df)} variants, {failed} failed, {df.attrs['wall_time']:.2f} s")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    csv = Path(args.csv) if args.csv else out / f"{opts['name']}.csv"
+    df.to_csv(csv, index=False)
+    print(f"wrote {csv}")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    if opts["plot"] is not None:
+        png = Path(args.plot) if args.plot else out / f"{opts['name']}.png"
+        study.plot(opts["plot"]["metric"], opts["plot"]["parameter"], path=png)
+        print(f"wrote {png}")
+    if opts["traces"]:
+        png = out / f"{opts['name']}_traces.png"
+        ok = [lb for lb, e in zip(df["variant"], df["error"]) if e == ""]
+        study.plot_traces(opts["traces"], variants=ok, path=png)
+        print(f"wrote {png}")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="netsim", description="Simulate pneumatic brake networks.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -229,6 +264,17 @@ def main(argv=None) -> int:
     bd.add_argument("--plot", metavar="PNG", help="write the Bode plot")
     bd.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="build overrides of the layout")
     bd.set_defaults(func=_cmd_bode)
+    sw = sub.add_parser("sweep", help="run a study file (base, variants, scenario, metrics): table, CSV, plot")
+    sw.add_argument("study", help="study file (.yaml, .yml or .json; see netsim.study_file)")
+    sw.add_argument("--executor", choices=["local", "serial", "dask"],
+                    help="local process pool (default), serial, or dask.distributed")
+    sw.add_argument("--address", help="dask scheduler address, tcp://host:8786 (implies --executor dask)")
+    sw.add_argument("--workers", type=int, help="processes / LocalCluster workers (default: all cores)")
+    sw.add_argument("--out", default=".", help="directory for the CSV and plots (default: .)")
+    sw.add_argument("--csv", metavar="CSV", help="table file (default: OUT/<study>.csv)")
+    sw.add_argument("--plot", metavar="PNG", help="metric plot (default: OUT/<study>.png)")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -130,18 +130,23 @@ def _type_name(comp: Component) -> str:
 
 # ------------------------------------------------------------------- units
 _P, _L = 6894.757293168361, 0.0254
-# unit written in a file -> (SI unit of the field, factor, offset): SI value = factor * x + offset
-_UNITS: dict[str, tuple[str, float, float]] = {
-    "Pa": ("Pa", 1.0, 0.0), "kPa": ("Pa", 1e3, 0.0), "MPa": ("Pa", 1e6, 0.0), "bar": ("Pa", 1e5, 0.0),
-    "psi": ("Pa", _P, 0.0), "psia": ("Pa", _P, 0.0), "psig": ("Pa", _P, 101325.0), "barg": ("Pa", 1e5, 101325.0),
-    "m": ("m", 1.0, 0.0), "cm": ("m", 1e-2, 0.0), "mm": ("m", 1e-3, 0.0), "in": ("m", _L, 0.0), "ft": ("m", 0.3048, 0.0),
-    "m^2": ("m^2", 1.0, 0.0), "cm^2": ("m^2", 1e-4, 0.0), "mm^2": ("m^2", 1e-6, 0.0), "in^2": ("m^2", _L**2, 0.0),
-    "m^3": ("m^3", 1.0, 0.0), "L": ("m^3", 1e-3, 0.0), "cm^3": ("m^3", 1e-6, 0.0), "in^3": ("m^3", _L**3, 0.0),
-    "s": ("s", 1.0, 0.0), "ms": ("s", 1e-3, 0.0),
-    "K": ("K", 1.0, 0.0), "degC": ("K", 1.0, 273.15),
-    "N": ("N", 1.0, 0.0), "kN": ("N", 1e3, 0.0), "lbf": ("N", 4.4482216152605, 0.0),
-    "kg": ("kg", 1.0, 0.0), "g": ("kg", 1e-3, 0.0),
-    "Hz": ("Hz", 1.0, 0.0),
+# unit written in a file -> (SI unit of the field, factor, divisor, offset): SI value = x * factor / divisor + offset
+# (decimal sub-units divide, so that "20 mm^2" is exactly 2e-05)
+_UNITS: dict[str, tuple[str, float, float, float]] = {
+    "Pa": ("Pa", 1.0, 1.0, 0.0), "kPa": ("Pa", 1e3, 1.0, 0.0), "MPa": ("Pa", 1e6, 1.0, 0.0),
+    "bar": ("Pa", 1e5, 1.0, 0.0), "psi": ("Pa", _P, 1.0, 0.0), "psia": ("Pa", _P, 1.0, 0.0),
+    "psig": ("Pa", _P, 1.0, 101325.0), "barg": ("Pa", 1e5, 1.0, 101325.0),
+    "m": ("m", 1.0, 1.0, 0.0), "cm": ("m", 1.0, 1e2, 0.0), "mm": ("m", 1.0, 1e3, 0.0), "in": ("m", _L, 1.0, 0.0),
+    "ft": ("m", 0.3048, 1.0, 0.0),
+    "m^2": ("m^2", 1.0, 1.0, 0.0), "cm^2": ("m^2", 1.0, 1e4, 0.0), "mm^2": ("m^2", 1.0, 1e6, 0.0),
+    "in^2": ("m^2", _L**2, 1.0, 0.0),
+    "m^3": ("m^3", 1.0, 1.0, 0.0), "L": ("m^3", 1.0, 1e3, 0.0), "cm^3": ("m^3", 1.0, 1e6, 0.0),
+    "in^3": ("m^3", _L**3, 1.0, 0.0),
+    "s": ("s", 1.0, 1.0, 0.0), "ms": ("s", 1.0, 1e3, 0.0),
+    "K": ("K", 1.0, 1.0, 0.0), "degC": ("K", 1.0, 1.0, 273.15),
+    "N": ("N", 1.0, 1.0, 0.0), "kN": ("N", 1e3, 1.0, 0.0), "lbf": ("N", 4.4482216152605, 1.0, 0.0),
+    "kg": ("kg", 1.0, 1.0, 0.0), "g": ("kg", 1.0, 1e3, 0.0),
+    "Hz": ("Hz", 1.0, 1.0, 0.0),
 }
 _KIND = {"Pa": "a pressure", "m": "a length", "m^2": "an area", "m^3": "a volume", "s": "a time",
          "K": "a temperature", "N": "a force", "kg": "a mass", "Hz": "a frequency"}
@@ -171,11 +176,11 @@ def parse_quantity(text: str, unit: str, where: str) -> float:
     if u not in _UNITS:
         known = ", ".join(k for k, v in _UNITS.items() if v[0] == unit) or unit
         raise FileFormatError(f"{where} [{unit}]: unknown unit {u!r} in {text!r} (use {known})")
-    si, f, off = _UNITS[u]
+    si, f, div, off = _UNITS[u]
     if si != unit:
         raise FileFormatError(
             f"{where} [{unit}]: {text!r} has unit {u} ({_KIND.get(si, si)}), not {_KIND.get(unit, 'a value')} in {unit}")
-    return f * value + off
+    return value * f / div + off
 
 
 # ----------------------------------------------------------- to / from dict
@@ -268,8 +273,11 @@ def _param_value(cls, cname: str, key: str, value: Any, where: str):
     if isinstance(value, (dict, list)):
         raise FileFormatError(f"{where}: component {cname!r} ({cls.__name__}) parameter {key!r} [{unit}] must be "
                               f"a number, a string or a boolean, not a {type(value).__name__}")
-    if isinstance(value, str) and unit != "-" and _QUANTITY.match(value):
-        return parse_quantity(value, unit, f"{where}: component {cname!r} ({cls.__name__}) parameter {key!r}")
+    if isinstance(value, str) and _QUANTITY.match(value):
+        w = f"{where}: component {cname!r} ({cls.__name__}) parameter {key!r}"
+        if unit == "-":
+            raise FileFormatError(f"{w} is dimensionless: write a number, not {value!r}")
+        return parse_quantity(value, unit, w)
     return value
 
 
@@ -333,12 +341,21 @@ def from_dict(d: dict, where: str = "network dict"):
             raise ParameterError(f"{where}: component {cname!r} ({tname}): {exc}") from None
         except ParameterError as exc:
             raise ParameterError(f"{where}: {exc}") from None
-        net.add(comp)
+        try:
+            net.add(comp)
+        except NetworkError as exc:  # a duplicate name
+            raise type(exc)(f"{where}: {exc}") from None
     for i, pair in enumerate(conns):
         if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)):
             raise FileFormatError(f"{where}: connections[{i}] must be a pair of 'component.port' strings, not {pair!r}")
-        net.connect(pair[0], pair[1])
-    net.validate()
+        try:
+            net.connect(pair[0], pair[1])
+        except NetworkError as exc:
+            raise type(exc)(f"{where}: connections[{i}]: {exc}") from None
+    try:
+        net.validate()
+    except NetworkError as exc:
+        raise type(exc)(f"{where}: {exc}") from None
     return net
 
 
