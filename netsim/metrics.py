@@ -8,7 +8,7 @@ say which signals they read, so a study checks the names before it runs:
 ``time_to(signal, level, direction, start)``    first time the signal crosses ``level`` [s]
 ``release_time(signal, level, start)``          time from ``start`` until it falls to ``level`` [s]
 ``peak(signal)``, ``final(signal)``             largest / last value
-``overshoot(signal)``                           (peak - final) / (final - initial) [-]
+``overshoot(signal, until=None)``               (peak - final) / (final - initial) [-]
 ``push_rod_force(chamber, at=None)``            a chamber's push-rod force at the end (or ``at``) [N]
 ``air_consumed(tanks)``                         mass drawn from the tanks, sum of m(0) - m(end) [kg]
 ``timing(standard, test, location)``            verdicts and times of :mod:`netsim.standards`
@@ -136,8 +136,15 @@ class Final(_Signal):
 class Overshoot(_Signal):
     unit = "-"
 
+    def __init__(self, signal: str, until: float | None = None):
+        self.signal, self.until = signal, until
+
     def __call__(self, result, network=None) -> float:
         y = result[self.signal]
+        if self.until is not None:
+            y = y[result.time <= self.until]
+            if y.size < 2:
+                raise InputError(f"overshoot({self.signal!r}): fewer than two samples before until = {self.until} s")
         span = y[-1] - y[0]
         if span == 0:
             return float("nan")
@@ -154,10 +161,12 @@ def final(signal: str) -> Metric:
     return Final(signal)
 
 
-def overshoot(signal: str) -> Metric:
+def overshoot(signal: str, until: float | None = None) -> Metric:
     """Overshoot beyond the final value relative to the change, (peak - final) / (final - initial) [-]
-    (for a falling signal the undershoot below its final value); NaN if the signal does not change."""
-    return Overshoot(signal)
+    (for a falling signal the undershoot below its final value); NaN if the signal does not change.
+
+    ``until`` [s] ends the window early (the settled value before a release, say)."""
+    return Overshoot(signal, until)
 
 
 class PushRodForce(Metric):

@@ -343,7 +343,8 @@ class Study:
             self._run_dask(payload, out, bar, workers, address)
         wall = time.perf_counter() - t0
         self.table = self._table(out)
-        self.table.attrs.update(executor=executor, wall_time=wall, network=self.base.name)
+        self.table.attrs.update(executor=executor, wall_time=wall, network=self.base.name,
+                                units={k: getattr(m, "unit", "") for k, m in self.metrics.items()})
         return self.table
 
     def _run_local(self, payload, out, bar, workers) -> None:

@@ -56,7 +56,8 @@ def plot_metric(table, metric: str, parameter: str, ax=None, path=None, title=No
                 ax.plot(bad[parameter], np.full(len(bad), ax.get_ylim()[0]), "rx", clip_on=False,
                         label=f"failed ({len(bad)})")
     ax.set_xlabel(parameter)
-    ax.set_ylabel(metric)
+    unit = table.attrs.get("units", {}).get(metric, "")
+    ax.set_ylabel(f"{metric} [{unit}]" if unit and unit not in ("-", "pass") and "[" not in metric else metric)
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize="small")

@@ -103,6 +103,19 @@ def test_study_dask_local_cluster_gives_the_same_table():
     assert len(dask) == 16
     pd.testing.assert_frame_equal(local, dask, check_exact=True)
     assert (dask["error"] != "").sum() == 1
+    assert dask.attrs["executor"] == "dask"
+
+
+def test_study_on_an_existing_dask_cluster():
+    """address= connects to a running scheduler (here a LocalCluster started by the test)."""
+    distributed = pytest.importorskip("dask.distributed")
+    study = netsim.Study(base=_blowdown(), variants=netsim.grid({"hole.area": [5e-6, 10e-6, 20e-6, -1.0]}),
+                         t_end=0.1, metrics={"p_end": metrics.final("tank.p")})
+    serial = study.run(executor="serial", progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as cluster:
+        remote = study.run(address=cluster.scheduler_address, progress=False)
+    pd.testing.assert_frame_equal(serial, remote, check_exact=True)
+    assert remote["error"].tolist()[3].startswith("ParameterError")
 
 
 def test_study_checks_names_before_running():
