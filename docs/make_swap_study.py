@@ -36,6 +36,8 @@ def relay_variants() -> dict:
             "relay", inlet_seat_diameter=28e-3, inlet_port_area=285e-6,   # 19 mm bore, 3/4 in NPT supply (assumed)
             exhaust_seat_diameter=24e-3, exhaust_port_area=250e-6, **stock)},
         "light damping": {"relay": RelayValve("relay", viscous=500.0)},   # the component's default damping
+        "undersized ports": {"relay": RelayValve(
+            "relay", inlet_port_area=50e-6, exhaust_port_area=50e-6, **stock)},   # 8 mm bores (assumed)
     }
 
 
@@ -67,7 +69,7 @@ def markdown(df) -> str:
             if isinstance(v, bool) or c == "FMVSS 121":
                 cells.append("pass" if v else "FAIL")
             elif isinstance(v, float):
-                cells.append(f"{v:.3f}" if abs(v) < 100 else f"{v:.0f}")
+                cells.append(f"{v:.4f}" if abs(v) < 1 else f"{v:.1f}" if abs(v) < 100 else f"{v:.0f}")
             else:
                 cells.append(str(v) if v != "" else "-")
         lines.append("| " + " | ".join(cells) + " |")

@@ -359,11 +359,9 @@ class Study:
         ctx = mp.get_context("fork" if "fork" in methods else None)
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                  initargs=(payload,)) as pool:
-            futs = [pool.submit(_local_task, i, spec) for i, spec in enumerate(self.specs)]
+            futs = {pool.submit(_local_task, i, spec): i for i, spec in enumerate(self.specs)}
             for f in as_completed(futs):
-                i, vals, err = f.result()
-                out[i] = (vals, err)
-                bar.update(bool(err))
+                self._collect(f, futs[f], out, bar)
 
     def _run_dask(self, payload, out, bar, workers, address) -> None:
         try:
@@ -380,14 +378,22 @@ class Study:
         try:
             shared = client.scatter(payload, broadcast=True)
             futs = client.map(_dask_task, list(range(len(self.specs))), self.specs, payload=shared, pure=False)
+            index = {f.key: i for i, f in enumerate(futs)}
             for f in as_completed(futs):
-                i, vals, err = f.result()
-                out[i] = (vals, err)
-                bar.update(bool(err))
+                self._collect(f, index[f.key], out, bar)
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+
+    def _collect(self, future, i: int, out, bar) -> None:
+        """A finished task's row; a task that died (a killed worker process) is a failed row too."""
+        try:
+            _, vals, err = future.result()
+        except Exception as exc:
+            vals, err = {k: float("nan") for k in self.metrics}, f"{type(exc).__name__}: {exc}".splitlines()[0]
+        out[i] = (vals, err)
+        bar.update(bool(err))
 
     def _table(self, out):
         import pandas as pd

@@ -12,6 +12,7 @@
       grid: {mod.supply_area: [10 mm^2, 20 mm^2, 40 mm^2]}
       # samples: {n: 50, seed: 1, method: latin, ranges: {mod.supply_area: [10e-6, 40e-6]}, log: [mod.supply_area]}
       # list: [{mod.supply_area: 1e-5}, {mod: {type: Modulator, params: {supply_area: 3e-5, exhaust_area: 3e-5}}}]
+      # named: {stock: {}, big: {mod.supply_area: 40 mm^2}}     # labelled variants
     metrics:
       t60: {time_to: {signal: chamber.p, level: 60 psig}}
       p_end: {final: chamber.p}
@@ -167,7 +168,8 @@ def load_study(path):
         variants = [{}]
     else:
         if not isinstance(v, dict) or len(v) != 1:
-            raise FileFormatError(f"{where}: variants is one of {{grid: ...}}, {{samples: ...}}, {{list: [...]}}")
+            raise FileFormatError(f"{where}: variants is one of {{grid: ...}}, {{samples: ...}}, {{list: [...]}}, "
+                                  f"{{named: {{label: ...}}}}")
         (kind, args), = v.items()
         if kind == "grid":
             if not isinstance(args, dict):
@@ -193,8 +195,13 @@ def load_study(path):
                 raise FileFormatError(f"{where}: variants.list is a list of mappings")
             variants = [{k: _variant_value(net, k, x, f"{where}: variants.list[{i}]") for k, x in item.items()}
                         for i, item in enumerate(args)]
+        elif kind == "named":
+            if not isinstance(args, dict) or not all(isinstance(x, dict) for x in args.values()):
+                raise FileFormatError(f"{where}: variants.named is a mapping label: {{variant}}")
+            variants = {lb: {k: _variant_value(net, k, x, f"{where}: variants.named.{lb}") for k, x in item.items()}
+                        for lb, item in args.items()}
         else:
-            raise FileFormatError(f"{where}: unknown variants kind {kind!r} (grid, samples, list)")
+            raise FileFormatError(f"{where}: unknown variants kind {kind!r} (grid, samples, list, named)")
     ms = d["metrics"]
     if not isinstance(ms, dict) or not ms:
         raise FileFormatError(f"{where}: metrics is a non-empty mapping name: {{kind: arguments}}")
@@ -204,7 +211,7 @@ def load_study(path):
         raise FileFormatError(f"{where}: simulate is a mapping of simulate() keywords (output_step, rtol, atol)")
     study = Study(base=net, variants=variants, t_end=t_end, inputs=inputs, metrics=metrics, **sim)
     plot = d.get("plot")
-    params = [k for k in study.specs[0]] if study.specs and study.specs[0] else []
+    params = [k for s in study.specs for k in s]
     if plot is None and params:
         plot = {"metric": next(iter(metrics)), "parameter": params[0]}
     if plot is not None:

@@ -41,15 +41,24 @@ def plot_metric(table, metric: str, parameter: str, ax=None, path=None, title=No
         y = ok[metric].astype(float).to_numpy()
         try:
             order = np.argsort(x.astype(float))
-        except (TypeError, ValueError):  # categorical parameter (e.g. a swapped component)
+            categorical = False
+        except (TypeError, ValueError):  # categorical parameter (variant labels, swapped components)
             order = np.arange(len(x))
+            categorical = True
         x, y = x[order], y[order]
         keep = np.isfinite(y)
         nan = int((~keep).sum())
         label = "" if key is None else f"{by} = {key}"
         if nan:
             label += f" ({nan} not reached)"
-        ax.plot(x[keep], y[keep], "o-", label=label or None)
+        if categorical:
+            bars = ax.bar([str(v) for v in x[keep]], y[keep], label=label or None, alpha=0.8)
+            ax.bar_label(bars, fmt="%.4g", fontsize="small")
+            lo, hi = float(np.min(y[keep])), float(np.max(y[keep]))
+            if lo > 0 and hi > lo:  # zoom on the differences, the axis says where it starts
+                ax.set_ylim(max(0.0, lo - 0.6 * (hi - lo)), hi + 0.4 * (hi - lo))
+        else:
+            ax.plot(x[keep], y[keep], "o-", label=label or None)
         if "error" in sub:
             bad = sub[sub["error"] != ""]
             if len(bad):

@@ -209,3 +209,21 @@ traces: [chamber.p]
     (tmp_path / "bad.yaml").write_text("base: seed_rig\nt_end: 0.1\nmetrics: {x: {bogus: chamber.p}}\n")
     assert main(["sweep", str(tmp_path / "bad.yaml")]) == 2
     assert "unknown metric 'bogus'" in capsys.readouterr().err
+
+
+def test_a_worker_that_dies_is_a_failed_row_not_a_crash():
+    """A metric that kills its worker process (as a segfault in native code
+    would): the local pool breaks, the study still returns its table, and the
+    row of the variant that killed it says so."""
+    import os
+
+    def lethal(res):
+        if res.final("tank.p") < 300e3:
+            os._exit(3)
+        return 1.0
+
+    study = netsim.Study(base=_blowdown(), variants=netsim.grid({"hole.area": [1e-6, 40e-6]}), t_end=0.5,
+                         metrics={"x": lethal})
+    df = study.run(executor="local", workers=1, progress=False)
+    assert len(df) == 2
+    assert "BrokenProcessPool" in df["error"][1]
