@@ -263,17 +263,15 @@ class Study:
         bad = set(simulate) - {"output_step", "rtol", "atol", "method", "max_step", "breakpoints", "t_start"}
         if bad:
             raise InputError(f"Study: unknown simulate keyword(s) {sorted(bad)}")
+        from .solver import _signals
+
         inputs = dict(inputs or {})
-        names = set(base.input_names)
-        for k in inputs:
-            if k not in names:
-                raise InputError(f"Study inputs: {k!r} is not an input of network {base.name!r} "
-                                 f"(inputs: {', '.join(base.input_names)})")
+        asm = base.assemble()
+        _signals(asm, inputs)  # names and discrete levels / bounds, with suggestions, before anything runs
         self.scenario = {"t_end": float(t_end), "inputs": inputs or None, **simulate}
         self.metrics = dict(metrics or {})
         if not self.metrics:
             raise InputError("Study: give at least one metric, {name: metric}")
-        asm = base.assemble()
         signals = set(asm.state_names) | set(asm.variable_names)
         for k, m in self.metrics.items():
             if not callable(m):

@@ -129,6 +129,8 @@ def test_study_checks_names_before_running():
         netsim.Study(base=net, t_end=0.1, metrics={"x": metrics.final("chamber.P")})
     with pytest.raises(netsim.InputError, match="'mod.cmd' is not an input"):
         netsim.Study(base=net, t_end=0.1, inputs={"mod.cmd": 1.0}, metrics=m)
+    with pytest.raises(netsim.InputError, match="value 2 is not one of"):
+        netsim.Study(base=net, t_end=0.1, inputs={"mod.command": 2.0}, metrics=m)
     with pytest.raises(netsim.InputError, match="executor"):
         netsim.Study(base=net, t_end=0.1, metrics=m).run(executor="threads")
 
