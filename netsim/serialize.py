@@ -382,6 +382,15 @@ def _yaml_loader():
             finally:
                 self._depth -= 1
 
+        def construct_mapping(self, node, deep=False):
+            seen = set()
+            for key_node, _ in node.value:
+                key = key_node.value
+                if key in seen:
+                    raise FileFormatError(f"line {key_node.start_mark.line + 1}: duplicate key {key!r}")
+                seen.add(key)
+            return super().construct_mapping(node, deep=deep)
+
     SafeNetsimLoader.yaml_implicit_resolvers = {k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
     SafeNetsimLoader.add_implicit_resolver(
         "tag:yaml.org,2002:float",

@@ -92,6 +92,7 @@ def test_hand_written_file_with_units():
     (_rig_yaml().replace("  - [hole.b, atm.port]\n", ""), netsim.NetworkError, "unconnected port(s): hole.b"),
     (_rig_yaml().replace("netsim: 1", "netsim: 99"), serialize.FileFormatError, "version 99"),
     ("- just\n- a list\n", serialize.FileFormatError, "expected a mapping"),
+    (_rig_yaml().replace("name: rig", "name: rig\nname: other"), serialize.FileFormatError, "duplicate key 'name'"),
     ("components: [{name: t, type: Reservoir, params: {volume: 1, pressure: 1e5}, tags: [brake_chamber]}]",
      serialize.FileFormatError, "tags ['brake_chamber'] differ"),
 ])
