@@ -229,3 +229,60 @@ def test_a_worker_that_dies_is_a_failed_row_not_a_crash():
     df = study.run(executor="local", workers=1, progress=False)
     assert len(df) == 2
     assert "BrokenProcessPool" in df["error"][1]
+
+
+def test_timing_metric_is_the_standards_verdict():
+    """metrics.timing runs netsim.standards.fmvss121 on the variant: its verdict and
+    per-location times are the report's; a 1 mm^2 build orifice fails the 0.45 s apply."""
+    net = seed_rig.build()
+    report = netsim.standards.fmvss121(net, t_max=0.6)
+    res = net.simulate(t_end=0.05)
+    assert metrics.timing("fmvss121", t_max=0.6)(res, net) is report.passed
+    apply = next(c for c in report.checks if c.test == "apply")
+    assert metrics.timing("fmvss121", test="apply", location="chamber", t_max=0.6)(res, net) == apply.measured
+    study = netsim.Study(base=net, variants=netsim.grid({"mod.supply_area": [1e-6, 20e-6]}), t_end=0.05,
+                         metrics={"fmvss": metrics.timing("fmvss121", t_max=0.6),
+                                  "apply": metrics.timing("fmvss121", test="apply", location="chamber", t_max=0.6)})
+    df = study.run(executor="serial", progress=False)
+    assert df["fmvss"].tolist() == [False, True]
+    assert df["apply"][1] == apply.measured and math.isnan(df["apply"][0])   # 60 psi never reached in 0.6 s
+    with pytest.raises(netsim.InputError, match="needs its test"):
+        metrics.timing("fmvss121", location="chamber")
+
+
+def test_study_file_samples_named_swaps_and_units(tmp_path):
+    from netsim.study_file import load_study
+
+    (tmp_path / "s.yaml").write_text("""
+base: {layout: seed_rig, build: {supply_pressure: 900 kPa}}
+scenario: {t_end: 0.2, inputs: {mod.command: {step: {t: 0.01, before: 0, after: 1}}}}
+variants:
+  samples: {n: 5, seed: 3, method: latin, ranges: {mod.supply_area: [10 mm^2, 40 mm^2]}, log: [mod.supply_area]}
+metrics:
+  t60: {time_to: {signal: chamber.p, level: 60 psig, start: 0.01}}
+  over: {overshoot: {signal: chamber.p, until: 0.15}}
+""")
+    study, opts = load_study(tmp_path / "s.yaml")
+    assert study.base["supply"].params.pressure == 900e3
+    areas = [v["mod.supply_area"] for v in study.specs]
+    assert len(areas) == 5 and all(10e-6 <= a <= 40e-6 for a in areas)
+    assert areas == [v["mod.supply_area"] for v in load_study(tmp_path / "s.yaml")[0].specs]   # seeded
+    assert opts["plot"] == {"metric": "t60", "parameter": "mod.supply_area"}
+    (tmp_path / "n.yaml").write_text("""
+base: seed_rig
+scenario: full-apply
+variants:
+  named:
+    stock: {}
+    big: {mod: {type: Modulator, params: {supply_area: 40 mm^2, exhaust_area: 30 mm^2}}}
+metrics: {p: {final: chamber.p}}
+""")
+    study, _ = load_study(tmp_path / "n.yaml")
+    assert study.labels == ["stock", "big"] and study.variant("big")["mod"].params.supply_area == 40e-6
+    (tmp_path / "bad.yaml").write_text("base: seed_rig\nt_end: 0.1\nvariants: {named: {x: {mod: {type: os.system}}}}\n"
+                                       "metrics: {p: {final: chamber.p}}\n")
+    with pytest.raises(netsim.NetworkError, match="unknown component type 'os.system'"):
+        load_study(tmp_path / "bad.yaml")
+    (tmp_path / "py.yaml").write_text("base: {layout: ../../evil.py}\nt_end: 0.1\nmetrics: {p: {final: chamber.p}}\n")
+    with pytest.raises(netsim.NetworkError, match="name of a layout"):
+        load_study(tmp_path / "py.yaml")
