@@ -317,6 +317,10 @@ class Study:
         progress : bool
             Draw the progress bar on stderr.
         """
+        try:  # before anything runs
+            import pandas  # noqa: F401
+        except ImportError:  # pragma: no cover
+            raise NetsimError("Study.run returns a pandas DataFrame: pip install 'netsim[pandas]'") from None
         if executor is None:
             executor = "dask" if address else "local"
         if executor not in ("local", "serial", "dask"):
