@@ -12,12 +12,50 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["bode", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth", "dc_gain"]
+__all__ = ["bode", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth", "dc_gain", "scaled"]
 
 
 def _save(fig, path):
     if path is not None:
         fig.savefig(path, dpi=120)
+
+
+def scaled(lin):
+    """The same input-output model on states divided by their nominal scale.
+
+    ``z_j = x_j / s_j`` with ``s = lin.state_scale`` (1e5 Pa for a pressure,
+    1e-2 m for a stroke): ``A_z = S^-1 A S``, ``B_z = S^-1 B``, ``C_z = C S``.
+    The transfer function is unchanged, but the numbers are: python-control
+    evaluates ``C (sI - A)^-1 B`` by a linear solve, which on a model with
+    pressures in Pa beside strokes in m and a few poles at the origin (closed
+    volumes, pistons held by friction) loses every digit at low frequency.
+    :func:`bode`, :func:`bandwidth` and :func:`margins` use it; call it before
+    python-control's own frequency tools on a netsim model. A model without
+    ``state_scale`` is returned as it is.
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> sys = ct.ss([[-1.0, 1e5], [0.0, -2.0]], [[0.0], [1e-5]], [[1.0, 0.0]], [[0.0]])
+    >>> sys.state_scale = np.array([1e5, 1.0])
+    >>> z = scaled(sys)
+    >>> float(np.real(z(0.0))), float(np.real(sys(0.0)))
+    (0.5, 0.5)
+    """
+    import control
+
+    S = getattr(lin, "state_scale", None)
+    if S is None or not isinstance(lin, control.StateSpace) or np.size(S) != lin.nstates:
+        return lin
+    S = np.asarray(S, dtype=float)
+    out = control.ss(lin.A * S[None, :] / S[:, None], lin.B / S[:, None], lin.C * S[None, :], lin.D,
+                     states=list(lin.state_labels), inputs=list(lin.input_labels),
+                     outputs=list(lin.output_labels), name=lin.name)
+    out.state_scale = np.ones_like(S)
+    for attr in ("operating_point", "netsim_warnings", "branch", "frozen"):
+        if hasattr(lin, attr):
+            setattr(out, attr, getattr(lin, attr))
+    return out
 
 
 def bode(lin, omega=None, path=None, title=None, **plot_kw):
@@ -45,7 +83,7 @@ def bode(lin, omega=None, path=None, title=None, **plot_kw):
 
     if path is not None:
         matplotlib.use("Agg", force=False)
-    resp = control.frequency_response(lin, omega)
+    resp = control.frequency_response(scaled(lin), omega)
     cplt = control.bode_plot(resp, title=title, **plot_kw)
     fig = cplt.figure if hasattr(cplt, "figure") else None
     if fig is not None:
@@ -75,6 +113,7 @@ def margins(loop, path=None, title=None):
     import control
     import matplotlib
 
+    loop = scaled(loop)
     if isinstance(loop, control.StateSpace) and loop.ninputs == 1 and loop.noutputs == 1:
         # python-control's state-space path can report a spurious phase crossover
         # at 0 rad/s from round-off; its transfer-function path does not (for
@@ -108,7 +147,9 @@ def dc_gain(lin, tol: float = 1e-9) -> np.ndarray:
     no input (``dx/dt = v``, ``dv/dt = -v/tau``). The steady state solves
     ``A dx = -B du`` in the least-squares sense on states scaled by
     ``lin.state_scale``; the answer is unique if the outputs do not see the
-    null space of ``A``.
+    null space of ``A``. Without ``state_scale`` (a sub-system ``lin[i, j]``,
+    a model from elsewhere) the states are scaled by balancing ``A``
+    (``scipy.linalg.matrix_balance``).
 
     Returns
     -------
@@ -127,7 +168,12 @@ def dc_gain(lin, tol: float = 1e-9) -> np.ndarray:
 
     A, B, C, D = (np.asarray(m, dtype=float) for m in (lin.A, lin.B, lin.C, lin.D))
     n = A.shape[0]
-    S = np.asarray(getattr(lin, "state_scale", np.ones(n)), dtype=float)
+    S = getattr(lin, "state_scale", None)
+    if S is None or np.size(S) != n:  # no nominal magnitudes (a sub-system, a foreign model): balance A
+        from scipy.linalg import matrix_balance
+
+        S = np.diag(matrix_balance(A, permute=False, separate=False)[1]) if n else np.ones(0)
+    S = np.asarray(S, dtype=float)
     Az, Bz, Cz = A * S[None, :] / S[:, None], B / S[:, None], C * S[None, :]
     U, sv, Vt = np.linalg.svd(Az)
     big = sv > tol * (sv[0] if sv.size else 0.0)
@@ -156,6 +202,7 @@ def bandwidth(lin, drop_db=-3.0):
         raise ValueError("no bandwidth: the DC gain is zero or infinite")
     target = g0 * 10.0 ** (drop_db / 20.0)
     w = np.logspace(-3, 6, 2000)
+    lin = scaled(lin)
     mag = np.abs(np.asarray(control.frequency_response(lin, w).complex).reshape(-1))
     below = np.nonzero(mag < target)[0]
     if below.size == 0:

@@ -168,7 +168,7 @@ def _cmd_bode(args) -> int:
         k, v = item.split("=", 1)
         inputs[_resolve_input(net, k)] = float(v)
     u = _resolve_input(net, args.input)
-    op = net.operating_point(inputs=inputs)
+    op = net.operating_point(inputs=inputs, branch=args.branch)
     if not op.converged:
         print(f"warning: operating point not converged: {op.message}")
     with warnings.catch_warnings(record=True) as caught:
@@ -179,12 +179,22 @@ def _cmd_bode(args) -> int:
     dc = float(analysis.dc_gain(lin)[0, 0])
     print(f"{net.name}: {u} -> {args.output} at {', '.join(f'{k}={v:g}' for k, v in inputs.items()) or 'defaults'}")
     print(f"operating point residual {op.residual:.3g} 1/s; {args.output} = {op[args.output]:.6g}")
+    if lin.branch:
+        print(f"branch {lin.branch!r}: " + "; ".join(f"{k}: {v}" for k, v in lin.frozen.items()))
     print(f"DC gain {dc:.6g}")
     try:
         print(f"bandwidth (-3 dB) {analysis.bandwidth(lin) / (2 * np.pi):.4g} Hz")
     except Exception as exc:  # an integrator or zero DC gain has no bandwidth
         print(f"bandwidth: n/a ({exc})")
-    poles = analysis.dominant_poles(lin, args.poles)
+    poles = analysis.dominant_poles(lin)
+    zero = np.abs(poles) < 1e-6 * max(1.0, float(np.max(np.abs(poles)))) if poles.size else np.zeros(0, bool)
+    poles = poles[~zero][: args.poles]
+    if zero.any():
+        print(f"{int(zero.sum())} poles at the origin (closed volumes, pistons held by friction)")
+    unstable = analysis.dominant_poles(lin)
+    unstable = unstable[unstable.real > 1e-9]
+    if unstable.size:
+        print("UNSTABLE poles [1/s]: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in unstable))
     print("dominant poles [1/s]: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 0 else f"{p.real:.4g}"
                                                for p in poles))
     if args.plot:
@@ -260,6 +270,8 @@ def main(argv=None) -> int:
     bd.add_argument("--output", required=True, help="output signal, component.variable")
     bd.add_argument("--at", nargs="*", metavar="INPUT=VALUE",
                     help="constant inputs of the operating point (input names may omit the component if unique)")
+    bd.add_argument("--branch", help="linearize one branch of the valves' non-smooth model, e.g. apply "
+                                     "(the operating point is then the end of a slow application)")
     bd.add_argument("--poles", type=int, default=4, help="dominant poles to print (default 4)")
     bd.add_argument("--plot", metavar="PNG", help="write the Bode plot")
     bd.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="build overrides of the layout")

@@ -190,7 +190,14 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
         op.branch = branch
         return op
     with asm.branch(branch):
-        x, r, msg = _solve(network, asm, inputs, u, x0, tol, max_time)
+        # on a branch, only a short continuation first: far from the branch's edge its
+        # smooth model is far from the truth (a valve at rest would "meter" backwards)
+        x, r, msg = _solve(network, asm, inputs, u, x0, tol, max_time if branch is None else min(max_time, 1.0))
+    if branch is not None and r > tol:
+        # start again from the full model's equilibrium (solved with continuation)
+        xf = _solve(network, asm, inputs, u, x0, tol, max_time)[0]
+        with asm.branch(branch):
+            x, r, msg = _solve(network, asm, inputs, u, xf, tol, max_time)
     converged = r <= tol
     op = OperatingPoint(network, x, u, converged=converged,
                         message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")

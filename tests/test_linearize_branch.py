@@ -93,7 +93,7 @@ def test_apply_branch_matches_nonlinear_step_until_the_piston_stops():
                        initial=op, output_step=1e-4)
     t = res.time
     dy = res["ch_rv.p"] - op["ch_rv.p"]
-    yl, xl = np.asarray(ct.forced_response(lin, T=t, U=np.full_like(t, du)).outputs)
+    yl, xl = np.asarray(ct.forced_response(analysis.scaled(lin), T=t, U=np.full_like(t, du)).outputs)
     # the branch holds while its own piston moves down (friction +mu_c): up to the linear lift's peak
     stop = int(np.argmax(xl))
     assert 0.001 < t[stop] < 0.02
@@ -145,7 +145,7 @@ def test_bobtail_apply_branch_gain_and_hysteresis():
     res = net.simulate(t_end=0.3, inputs={"foot_valve.pedal": Step(0.0, p0, p0 + dp)}, initial=op,
                        output_step=1e-3)
     t = res.time
-    yl = np.asarray(ct.forced_response(lin, T=t, U=np.full_like(t, dp)).outputs)
+    yl = np.asarray(ct.forced_response(analysis.scaled(lin), T=t, U=np.full_like(t, dp)).outputs)
     d_ch = res["chamber_rl.p"] - op["chamber_rl.p"]
     assert static * dp - 100.0 < d_ch[-1] < static * dp + BAND
     d_dome = res["relay.p_control"] - op["relay.p_control"]
