@@ -7,7 +7,8 @@ Boundaries and volumes: :class:`Supply`, :class:`Atmosphere`, :class:`Reservoir`
 seed's three-state command), :class:`SolenoidModulator` (two solenoids with
 diaphragm lag), :class:`AveragedModulator` (duty ratio, for linearization),
 :class:`ProportionalValve` (EBS-style pressure command),
-:class:`TrailerRelayModulator`.
+:class:`TrailerRelayModulator`. Vehicle dynamics (``tyre`` port domain):
+:class:`Wheel` (tyre and brake of one wheel end), :class:`Vehicle` (the body).
 """
 
 from .averaged_modulator import AveragedModulator
@@ -25,9 +26,12 @@ from .relay_valve import RelayValve
 from .reservoir import Reservoir
 from .solenoid_modulator import SolenoidModulator
 from .trailer_relay_modulator import TrailerRelayModulator
+from .vehicle import Vehicle
+from .wheel import Wheel
 
 __all__ = [
     "Atmosphere", "Supply", "Reservoir", "Orifice", "BrakeChamber", "Modulator",
     "Leak", "CheckValve", "Line", "HOSE_BORE", "FootValve", "RelayValve", "QuickReleaseValve",
     "SolenoidModulator", "AveragedModulator", "ProportionalValve", "TrailerRelayModulator",
+    "Wheel", "Vehicle",
 ]

@@ -230,7 +230,7 @@ def build(**overrides) -> netsim.Network:
     if c["trailer"]:
         modulators["trailer_relay_modulator"] = [f"trailer_wheel_{w}" for w in trailer_layout.CHAMBERS]
     tanks = [n for n in ("tank", "wet_tank", "primary_tank", "secondary_tank", "trailer_tank") if n in net]
-    net.meta["stopping"] = {"ends": ends, "modulators": modulators, "wheels": list(wheels), "tanks": tanks,
+    net.meta["stopping"] = {"ends": list(ends), "modulators": modulators, "wheels": list(wheels), "tanks": tanks,
                             "control": c["control"], "surface": c["surface"], "surface_right": right,
                             "speed": c["speed"], "trailer": c["trailer"]}
     return net

@@ -488,6 +488,8 @@ class Assembly:
         offset in ``port_is_flow``, offset in the flat parameters, parameter
         rows (all slices state-/port-major, instance fastest).
         """
+        if getattr(self, "links", None) is not None:
+            return None  # the compiled kernels know no signal links (netsim.links): the numpy path evaluates them
         if not all(callable(getattr(g.cls, "compiled", None)) for g in self.groups):
             return None
         specs = []

@@ -130,7 +130,10 @@ class LinkPlan:
 
     def __init__(self, asm):
         net = asm.network
-        self.items = []  # (group, index in group, state global index or None, variable name, target slot)
+        # (source group, index in group, state global index or None, variable name, target slot, source,
+        #  target, target group, the source group's flow-port positions): group objects, not their id()s,
+        # so that an unpickled assembly (new objects, new ids) evaluates its links the same
+        self.items = []
         where = {}
         for g in asm.groups:
             for i, c in enumerate(g.components):
@@ -139,13 +142,15 @@ class LinkPlan:
             cname, vname = s.split(".")
             g, i = where[cname]
             xi = asm.state_index.get(s)
-            tg = id(where[t.split(".")[0]][0])
-            self.items.append((g, i, xi, vname, asm.input_index[t], s, t, tg))
+            tg = where[t.split(".")[0]][0]
+            fp = dict(asm._flow_pos.get(id(g), {}))
+            self.items.append((g, i, xi, vname, asm.input_index[t], s, t, tg, fp))
 
     def apply(self, asm, x, u, xs, us, port_PT, mflow, hflow, mn, hn) -> None:
         """Write every link's source value into its target's input slot (in place)."""
         cache = {}
-        for g, i, xi, vname, slot, _, _, tg in self.items:
+        for g, i, xi, vname, slot, _, _, tgroup, fp in self.items:
+            tg = id(tgroup)
             if xi is not None:
                 u[..., slot] = x[..., xi]
                 cache.pop(tg, None)
@@ -154,7 +159,6 @@ class LinkPlan:
             if key not in cache:
                 P, T = port_PT[key]
                 m, H = {}, {}
-                fp = asm._flow_pos.get(key, {})
                 for spec in g.port_specs:
                     if spec.kind == "flow":
                         m[spec.name] = mflow[..., fp[spec.name]]
@@ -174,7 +178,7 @@ class LinkPlan:
         for g in asm.groups:
             for i, c in enumerate(g.components):
                 first[c.name] = [g.offset + k * g.n + i for k in range(len(g.state_names))]
-        for g, i, xi, vname, slot, s, t, _ in self.items:
+        for g, i, xi, vname, slot, s, t, _, _ in self.items:
             rows = first[t.split(".")[0]]
             src = first[s.split(".")[0]]
             if not rows:

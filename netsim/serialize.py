@@ -16,6 +16,8 @@ A network file is plain data, never code::
     connections:
       - [tank.port, hole.a]
       - [hole.b, atm.port]
+    links:                           # optional: signal links (net.link), [source, target]
+      - [chamber.force, wheel.push_force]
 
 Safety: YAML is read with a ``yaml.SafeLoader`` subclass (no Python tags, no
 object construction, no aliases, bounded nesting); component types are looked
@@ -29,7 +31,8 @@ component and parameter.
 Round trip: :func:`to_dict` writes the parameters each component was built
 with (options included; the others take the class's documented defaults, as
 in the constructor call) as SI numbers or strings, the components and the
-connections in their order, and ``meta``; :func:`from_dict` rebuilds the same
+connections and the signal links (:mod:`netsim.links`; written only when the
+network has any) in their order, and ``meta``; :func:`from_dict` rebuilds the same
 network, which simulates to the same result bit for bit. A component's ``tags`` are a property of its class;
 they are written for the reader's benefit and checked on loading.
 """
@@ -225,8 +228,14 @@ def to_dict(net) -> dict:
             entry["tags"] = sorted(type(c).tags)
         comps.append(entry)
     conns = [list(data["ends"]) for _, _, data in net.graph.edges(data=True)]
-    return {"netsim": FORMAT_VERSION, "name": net.name, "meta": _plain(net.meta, "meta"),
-            "components": comps, "connections": conns}
+    out = {"netsim": FORMAT_VERSION, "name": net.name, "meta": _plain(net.meta, "meta"),
+           "components": comps, "connections": conns}
+    from .links import links_of
+
+    links = [[s, t] for s, t in links_of(net)]
+    if links:  # only then: files of networks without links stay as they were
+        out["links"] = links
+    return out
 
 
 def _check_tree(obj: Any, where: str) -> None:
@@ -291,7 +300,7 @@ def from_dict(d: dict, where: str = "network dict"):
     from .network import Network
 
     _check_tree(d, where)
-    _keys(d, {"netsim", "name", "meta", "components", "connections"}, {"components"}, where)
+    _keys(d, {"netsim", "name", "meta", "components", "connections", "links"}, {"components"}, where)
     version = d.get("netsim", FORMAT_VERSION)
     if version != FORMAT_VERSION:
         raise FileFormatError(f"{where}: format version {version!r} is not supported (this netsim reads {FORMAT_VERSION})")
@@ -308,6 +317,9 @@ def from_dict(d: dict, where: str = "network dict"):
         raise FileFormatError(f"{where}: {len(comps)} components (at most {MAX_COMPONENTS})")
     if not isinstance(conns, list) or len(conns) > MAX_CONNECTIONS:
         raise FileFormatError(f"{where}: connections must be a list of at most {MAX_CONNECTIONS} pairs")
+    links = d.get("links") or []
+    if not isinstance(links, list) or len(links) > MAX_CONNECTIONS:
+        raise FileFormatError(f"{where}: links must be a list of at most {MAX_CONNECTIONS} [source, target] pairs")
     reg = registered()
     net = Network(name, meta=meta)
     for i, e in enumerate(comps):
@@ -352,6 +364,14 @@ def from_dict(d: dict, where: str = "network dict"):
             net.connect(pair[0], pair[1])
         except NetworkError as exc:
             raise type(exc)(f"{where}: connections[{i}]: {exc}") from None
+    for i, pair in enumerate(links):
+        if not (isinstance(pair, list) and len(pair) == 2 and all(isinstance(p, str) for p in pair)):
+            raise FileFormatError(f"{where}: links[{i}] must be a pair of 'component.name' strings "
+                                  f"[source, target], not {pair!r}")
+        try:
+            net.link(pair[0], pair[1])
+        except NetworkError as exc:
+            raise type(exc)(f"{where}: links[{i}]: {exc}") from None
     try:
         net.validate()
     except NetworkError as exc:

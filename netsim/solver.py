@@ -188,8 +188,10 @@ def _rosenbrock_integrator(asm, rtol, atol_vec, max_step):
     a compiled right-hand side and piecewise-constant inputs."""
     integ = asm.compiled_integrator()
     if integ is None:
+        why = (" (it has signal links, net.link, which the compiled kernels do not evaluate)"
+               if asm.links is not None else " has not")
         raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
-                         f"(components._compiled); {asm.network.name!r} has not")
+                         f"(components._compiled) and no signal links; {asm.network.name!r}{why}")
     messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
 
     def integrate(fun, a, b, x0, t_eval):

@@ -148,6 +148,30 @@ def _describe(value: Any) -> Any:
 _PAYLOAD: dict = {}
 
 
+def _controllers_for(spec, net) -> list | None:
+    """The controllers of one run of ``net``: ``spec`` is None, a list of
+    controllers (reset at the start of every run) or a factory ``f(net) -> list``
+    called on the variant's network (fresh controllers per variant)."""
+    if spec is None:
+        return None
+    if isinstance(spec, (list, tuple)):
+        return list(spec)
+    out = spec(net)
+    if isinstance(out, (str, bytes)) or not hasattr(out, "__iter__"):
+        raise InputError(f"Study(controllers=...): the factory returned {type(out).__name__}, not a list of "
+                         f"controllers")
+    return list(out)
+
+
+def _simulate(net, scenario: dict):
+    """``net.simulate(**scenario)``, the scenario's controllers made for ``net``."""
+    kw = dict(scenario)
+    ctrl = _controllers_for(kw.pop("controllers", None), net)
+    if ctrl is not None:
+        kw["controllers"] = ctrl
+    return net.simulate(**kw)
+
+
 def _evaluate(base, spec, scenario: dict, metrics: dict) -> tuple[dict, str]:
     """One variant: build, simulate, evaluate the metrics; every failure becomes the error text."""
     from .metrics import Metric
@@ -155,7 +179,7 @@ def _evaluate(base, spec, scenario: dict, metrics: dict) -> tuple[dict, str]:
     values = {k: float("nan") for k in metrics}
     try:
         net = apply_variant(base, spec)
-        res = net.simulate(**scenario)
+        res = _simulate(net, scenario)
         for k, m in metrics.items():
             v = m(res, net) if isinstance(m, Metric) else m(res)
             values[k] = bool(v) if isinstance(v, (bool, np.bool_)) else float(v)
@@ -231,12 +255,19 @@ class Study:
         ``{"component.input": signal}`` as for :meth:`netsim.Network.simulate`.
     metrics : dict
         ``{column: metric}``: :mod:`netsim.metrics` objects or plain callables ``f(result) -> float``.
+    controllers : list or callable, optional
+        Sampled controllers in the loop (:mod:`netsim.controllers`): a list
+        (the same controllers for every variant, ``reset()`` before each run),
+        or a factory ``f(net) -> list`` called on each variant's network, for
+        controllers that depend on it or keep state, e.g.
+        ``controllers=lambda net: stopping.controllers(net, abs=True)``.
+        Checked against the base network (names read and set) before anything runs.
     **simulate
         Other keywords of :meth:`netsim.Network.simulate` (``output_step``, ``rtol``, ``atol``, ``method``).
     """
 
     def __init__(self, base, variants=None, t_end: float = 1.0, inputs: dict | None = None,
-                 metrics: Mapping[str, Callable] | None = None, **simulate):
+                 metrics: Mapping[str, Callable] | None = None, controllers=None, **simulate):
         from .network import Network
 
         if not isinstance(base, Network):
@@ -267,8 +298,14 @@ class Study:
 
         inputs = dict(inputs or {})
         asm = base.assemble()
-        _signals(asm, inputs)  # names and discrete levels / bounds, with suggestions, before anything runs
+        sigs = _signals(asm, inputs)  # names and discrete levels / bounds, with suggestions, before anything runs
+        from .links import check_inputs
+
+        check_inputs(base, inputs, "Study inputs")  # a linked input cannot also be driven
+        self._check_controllers(controllers, asm, sigs)
         self.scenario = {"t_end": float(t_end), "inputs": inputs or None, **simulate}
+        if controllers is not None:
+            self.scenario["controllers"] = list(controllers) if isinstance(controllers, (list, tuple)) else controllers
         self.metrics = dict(metrics or {})
         if not self.metrics:
             raise InputError("Study: give at least one metric, {name: metric}")
@@ -286,6 +323,31 @@ class Study:
                     raise InputError(f"Study metric {k!r}: network {base.name!r} has no signal {s!r}"
                                      + (f"; did you mean {', '.join(map(repr, close))}?" if close else ""))
         self.table = None
+
+    @staticmethod
+    def _check_controllers(controllers, asm, sigs) -> None:
+        """The controllers (or the factory's, on the base network) bound to ``asm``: bad names raise now."""
+        if controllers is None:
+            return
+        if isinstance(controllers, (str, bytes)) or (
+                not isinstance(controllers, (list, tuple)) and hasattr(controllers, "step")):
+            raise InputError("Study(controllers=...) takes a list of controllers or a function net -> list "
+                             "(a single controller goes in a list)")
+        if not isinstance(controllers, (list, tuple)) and not callable(controllers):
+            raise InputError(f"Study(controllers=...) takes a list of controllers or a function net -> list, "
+                             f"not {type(controllers).__name__}")
+        from .controllers import _Bound
+
+        try:
+            ctrl = _controllers_for(controllers, asm.network)
+        except InputError:
+            raise
+        except Exception as exc:
+            raise InputError(f"Study(controllers=...): the factory failed on the base network "
+                             f"{asm.network.name!r}: {type(exc).__name__}: {exc}") from None
+        taken: dict = {}
+        for c in ctrl:
+            _Bound(asm, c, taken, sigs)
 
     def __len__(self) -> int:
         return len(self.specs)
@@ -437,5 +499,5 @@ class Study:
         results = {}
         for lb in labels:
             net = self.variant(lb)
-            results[lb] = net.simulate(**self.scenario)
+            results[lb] = _simulate(net, self.scenario)
         return plot_traces(results, signals, ax=ax, path=path, title=title)

@@ -43,7 +43,8 @@ def _check_param(net, comp_cls, cname: str, pname: str, key: str) -> None:
                              f"(in {key!r}){_suggest(pname, fields)} (parameters: {', '.join(fields)})")
 
 
-def _rebuild(net, components: list[Component]):
+def _rebuild(net, components: list[Component], changed: str | None = None):
+    from .links import links_of
     from .network import Network
 
     new = Network(net.name, meta=copy.deepcopy(net.meta))
@@ -52,6 +53,12 @@ def _rebuild(net, components: list[Component]):
     for _, _, data in net.graph.edges(data=True):
         a, b = data["ends"]
         new.connect(a, b)
+    for s, t in links_of(net):  # the signal links, in their order (netsim.links)
+        try:
+            new.link(s, t)
+        except NetworkError as exc:
+            what = f" of the {changed}" if changed else ""
+            raise NetworkError(f"network {net.name!r}: the link {s} -> {t}{what} cannot be kept: {exc}") from None
     new.validate()
     return new
 
@@ -84,15 +91,24 @@ def with_params(net, changes: Mapping[str, Any]):
         _check_param(net, type(net[cname]), cname, pname, key)
         by_comp.setdefault(cname, {})[pname] = value
     comps = [_rebuilt_component(c, by_comp[c.name]) if c.name in by_comp else copy.copy(c) for c in net]
-    return _rebuild(net, comps)
+    return _rebuild(net, comps, "changed component(s) " + ", ".join(repr(n) for n in by_comp) if by_comp else None)
 
 
 def replace(net, name: str, component: Component):
     """A copy of ``net`` with component ``name`` swapped for ``component``.
 
     The new component must carry the same name and have every port the old
-    one is connected by (it may be of another class).
+    one is connected by, of the same kind and port domain, and every state,
+    variable or input the network's signal links (:mod:`netsim.links`) use of
+    it (it may be of another class). The links are kept.
     """
+    _check_replacement(net, name, component)
+    comps = [copy.copy(component) if c.name == name else copy.copy(c) for c in net]
+    return _rebuild(net, comps, f"replaced {name!r}")
+
+
+def _check_replacement(net, name: str, component: Component) -> None:
+    """Everything :func:`replace` requires of ``component``, checked without building anything."""
     if name not in net:
         raise NetworkError(f"network {net.name!r}: no component named {name!r} to replace"
                            + _suggest(name, [c.name for c in net]))
@@ -108,8 +124,8 @@ def replace(net, name: str, component: Component):
         for end in data["ends"]:
             if end.split(".")[0] == name:
                 used.add(end.split(".")[1])
-    have = {p.name: p.kind for p in component.port_specs()}
-    oldk = {p.name: p.kind for p in old.port_specs()}
+    have = {p.name: (p.kind, p.domain) for p in component.port_specs()}
+    oldk = {p.name: (p.kind, p.domain) for p in old.port_specs()}
     missing = sorted(p for p in used if p not in have)
     if missing:
         raise NetworkError(f"network {net.name!r}: replacement {type(component).__name__} {name!r} has no port(s) "
@@ -118,17 +134,41 @@ def replace(net, name: str, component: Component):
     changed = sorted(p for p in used if have[p] != oldk[p])
     if changed:
         raise NetworkError(f"network {net.name!r}: replacement {type(component).__name__} {name!r}: port(s) "
-                           + ", ".join(f"{p} is a {have[p]} port, was {oldk[p]}" for p in changed))
-    comps = [copy.copy(component) if c.name == name else copy.copy(c) for c in net]
-    return _rebuild(net, comps)
+                           + ", ".join(f"{p} is a {_port_kind(have[p], oldk[p])} port, was "
+                                       f"{_port_kind(oldk[p], have[p])}" for p in changed))
+    _check_links(net, name, old, component)
+
+
+def _port_kind(kd, other) -> str:
+    """``"flow"``, or ``"tyre-domain flow"`` where the port domains differ."""
+    return kd[0] if kd[1] == other[1] else f"{kd[1]}-domain {kd[0]}"
+
+
+def _check_links(net, name: str, old: Component, component: Component) -> None:
+    """The replacement must have every state, variable or input the network's links use of ``name``."""
+    from .links import links_of
+
+    sources = [component.name + "." + s.name for s in component.state_specs()]
+    sources += [component.name + "." + v.name for v in component.variable_specs()]
+    inputs = [component.name + "." + i.name for i in type(component).inputs]
+    missing = []
+    for s, t in links_of(net):
+        if s.split(".")[0] == name and s not in sources:
+            missing.append(f"{s} (the source of the link {s} -> {t}: no such state or variable)")
+        if t.split(".")[0] == name and t not in inputs:
+            missing.append(f"{t} (the target of the link {s} -> {t}: no such input)")
+    if missing:
+        raise NetworkError(f"network {net.name!r}: replacement {type(component).__name__} {name!r} (was "
+                           f"{type(old).__name__}) lacks what the signal links (net.link) use: " + "; ".join(missing))
 
 
 def check_variant(net, spec: Mapping[str, Any]) -> None:
     """Check the *names* in a variant spec against ``net`` (values are checked when it is built).
 
     A spec maps ``"component.parameter"`` to a value and ``"component"`` to a
-    replacement :class:`Component`; a parameter of a replaced component is
-    checked against the replacement's class.
+    replacement :class:`Component` (checked as :func:`replace` does: name,
+    ports and linked signals); a parameter of a replaced component is checked
+    against the replacement's class.
     """
     if not isinstance(spec, Mapping):
         raise ParameterError(f"a variant is a dict of 'component.parameter': value (or 'component': Component), "
@@ -138,9 +178,7 @@ def check_variant(net, spec: Mapping[str, Any]) -> None:
             if not isinstance(value, Component):
                 raise ParameterError(f"variant key {key!r}: a component name takes a replacement Component, "
                                      f"not {type(value).__name__} (parameters are 'component.parameter')")
-            if key not in net:
-                raise NetworkError(f"network {net.name!r}: no component named {key!r} to replace"
-                                   + _suggest(key, [c.name for c in net]))
+            _check_replacement(net, key, value)  # name, ports and links: before anything runs
             continue
         cname, pname = _split(net, key)
         cls = type(spec[cname]) if isinstance(spec.get(cname), Component) else type(net[cname])

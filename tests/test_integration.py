@@ -1,0 +1,272 @@
+"""Integration of the parallel features: files, variants and studies (issue 5) of
+networks with signal links, port domains, wheels, vehicles and controllers
+(issue 7) and the compiled fast paths (issue 6).
+
+Every check compares a network with its copy (saved and loaded, pickled,
+rebuilt by ``with_params``): the copy must be the same model, so its
+simulation is the same bit for bit, and a copy that cannot be the same model
+(a replacement without a linked signal) is an error naming the link.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import netsim
+from components import Atmosphere, BrakeChamber, Leak, Orifice, Reservoir, Supply, Vehicle, Wheel
+from layouts import stopping
+from netsim import PortSpec, serialize
+from netsim.links import links_of
+
+T_APPLY = 0.02
+INPUTS = {"apply.opening": netsim.signals.Step(T_APPLY, 0.0, 1.0)}
+
+
+def _rig(**kw):
+    """The two-wheel-end stopping rig (about 20 states): vehicle, two wheels, two chamber -> wheel links."""
+    return stopping.build(rig=True, **kw)
+
+
+def _stop(net, t_end=0.25):
+    """A short full-brake run with the rig's ABS and stop detector (a fresh set of controllers)."""
+    return net.simulate(t_end, output_step=1e-3, inputs=INPUTS, controllers=stopping.controllers(net))
+
+
+def _same_run(a, b):
+    assert a.names == b.names
+    for n in a.names:
+        np.testing.assert_array_equal(a[n], b[n], err_msg=n)
+    ca, cb = getattr(a, "commands", {}), getattr(b, "commands", {})
+    assert set(ca) == set(cb)
+    for k in ca:
+        np.testing.assert_array_equal(ca[k][0], cb[k][0], err_msg=k)
+        np.testing.assert_array_equal(ca[k][1], cb[k][1], err_msg=k)
+
+
+# ------------------------------------------------------------------ registry
+def test_wheel_and_vehicle_are_registered_and_validated():
+    """The new components are loadable by name, and a bad value in a file is
+    the component's own error naming the component and parameter."""
+    reg = serialize.registered()
+    assert reg["Wheel"] is Wheel and reg["Vehicle"] is Vehicle
+    d = _rig().to_dict()
+    types = {c["name"]: c["type"] for c in d["components"]}
+    assert types["vehicle"] == "Vehicle" and types["wheel_fl"] == "Wheel"
+    bad = [c for c in d["components"] if c["name"] == "wheel_fl"][0]
+    bad["params"]["inertia"] = -1.0
+    with pytest.raises(netsim.ParameterError, match=r"wheel_fl.*inertia"):
+        netsim.Network.from_dict(d)
+
+
+# --------------------------------------------------------------- files
+@pytest.mark.parametrize("suffix", [".yaml", ".json"])
+def test_stopping_rig_saved_and_loaded_stops_identically(tmp_path, suffix):
+    """A network with links, tyre-domain ports and the stopping meta, saved and
+    loaded: the same dict, the same links in order, the same meta (plain lists),
+    and the same controlled stop bit for bit (ABS commands included). Without
+    its links the loaded wheels would have no brake torque at all."""
+    net = _rig()
+    path = net.save(tmp_path / f"rig{suffix}")
+    back = netsim.load(path)
+    assert links_of(back) == links_of(net) == [("chamber_fl.force", "wheel_fl.push_force"),
+                                               ("chamber_rl.force", "wheel_rl.push_force")]
+    assert back.meta == net.meta and back.to_dict() == net.to_dict()
+    assert back["vehicle"].port_specs()[0].domain == "tyre"
+    a, b = _stop(net), _stop(back)
+    _same_run(a, b)
+    assert a.final("wheel_fl.brake_torque") > 1e3  # the link delivers the chamber's force
+    # and the metrics of the stopping layout read the loaded meta
+    assert stopping.metrics(back, b, T_APPLY).row() == stopping.metrics(net, a, T_APPLY).row()
+
+
+def test_networks_without_links_write_no_links_key():
+    """Files of pneumatic-only networks are unchanged by the links feature."""
+    from layouts import seed_rig
+
+    assert "links" not in seed_rig.build().to_dict()
+
+
+@pytest.mark.parametrize("links, match", [
+    ([["chamber_fl.force", "wheel_fl.push_forc"]], r"links\[0\].*has no input 'push_forc'"),
+    ([["chamber_fl.forc", "wheel_fl.push_force"]], r"links\[0\].*no state or variable 'forc'"),
+    ([["chamber_fl.force"]], r"links\[0\] must be a pair"),
+    ([["chamber_fl.force", "wheel_fl.push_force"], ["chamber_rl.force", "wheel_fl.push_force"]],
+     r"links\[1\].*already linked"),
+    ("chamber_fl.force", r"links must be a list"),
+])
+def test_bad_links_in_a_file_are_clear_errors(links, match):
+    d = _rig().to_dict()
+    d["links"] = links
+    with pytest.raises(netsim.NetworkError, match=match):
+        serialize.from_dict(d, "rig.yaml")
+
+
+def test_a_hand_edited_connection_across_port_domains_is_an_error():
+    """A wheel's tyre-domain road port joined to a pneumatic volume port is refused on loading."""
+    d = _rig().to_dict()
+    d["connections"] = [["wheel_fl.road", "tank.port"] if c == ["wheel_fl.road", "vehicle.front"] else c
+                        for c in d["connections"]]
+    with pytest.raises(netsim.NetworkError, match=r"connections\[\d+\].*different port domains"):
+        serialize.from_dict(d, "rig.yaml")
+
+
+# ----------------------------------------------------------- variants
+def test_with_params_keeps_the_links():
+    """A parameter variant is the same model with one number changed: with an
+    unchanged value it stops identically; with twice the front brake gain the
+    wheel's brake torque capacity is still G l_s F_rod of the *linked* chamber
+    force, now with 2 G (the link feeds the rebuilt wheel)."""
+    net = _rig()
+    same = net.with_params({"wheel_fl.radius": net["wheel_fl"].params.radius})
+    assert links_of(same) == links_of(net)
+    a = _stop(net, t_end=0.12)
+    _same_run(a, _stop(same, t_end=0.12))
+    g = net["wheel_fl"].params.brake_gain
+    big = net.with_params({"wheel_fl.brake_gain": 2 * g})
+    assert links_of(big) == links_of(net)
+    b = _stop(big, t_end=0.12)
+    k = int(np.argmin(np.abs(a.time - 0.05)))  # chambers filling
+    k = int(np.argmin(np.abs(a.time - 0.05)))  # chambers filling, no ABS command yet
+    assert a["chamber_fl.force"][k] > 100.0
+    ls = net["wheel_fl"].params.slack_length
+    np.testing.assert_allclose(a["wheel_fl.brake_capacity"][k], g * ls * a["chamber_fl.force"][k], rtol=1e-12)
+    np.testing.assert_allclose(b["wheel_fl.brake_capacity"][k], 2 * g * ls * b["chamber_fl.force"][k], rtol=1e-12)
+
+
+def test_replace_keeps_links_or_names_the_link_it_cannot_keep():
+    net = _rig()
+    new = net.replace("wheel_fl", Wheel("wheel_fl", surface="ice", speed=net["wheel_fl"].params.speed,
+                                        brake_gain=net["wheel_fl"].params.brake_gain))
+    assert links_of(new) == links_of(net)
+    assert links_of(net)[0] == ("chamber_fl.force", "wheel_fl.push_force")  # the original untouched
+    # a tank in place of the chamber: same port, but no push-rod force to feed the wheel
+    with pytest.raises(netsim.NetworkError, match=r"chamber_fl\.force \(the source of the link"):
+        net.replace("chamber_fl", Reservoir("chamber_fl", volume=1e-3, pressure=101325.0))
+    # the same check through a study variant, before anything runs
+    with pytest.raises(netsim.NetworkError, match="chamber_fl.force"):
+        netsim.Study(base=net, variants=[{"chamber_fl": Reservoir("chamber_fl", volume=1e-3, pressure=101325.0)}],
+                     t_end=0.1, metrics={"v": netsim.metrics.final("vehicle.v")}).run(executor="serial",
+                                                                                       progress=False)
+
+
+class _NoInputWheel(Wheel):
+    """A wheel without the push_force input (a replacement that cannot take the link)."""
+
+    inputs = ()
+
+
+class _PneumaticRoad(Leak):
+    """A flow element whose port is named like a wheel's but is pneumatic."""
+
+    ports = (PortSpec("road", "flow", "pneumatic"),)
+
+
+def test_replace_checks_link_targets_and_port_domains():
+    net = _rig()
+    p = net["wheel_fl"].params
+    with pytest.raises(netsim.NetworkError, match=r"wheel_fl\.push_force \(the target of the link.*no such input"):
+        net.replace("wheel_fl", _NoInputWheel("wheel_fl", speed=p.speed))
+    with pytest.raises(netsim.NetworkError, match="road is a pneumatic-domain flow port, was tyre-domain flow"):
+        net.replace("wheel_fl", _PneumaticRoad("wheel_fl", area=1e-6))
+
+
+# ---------------------------------------------------------- pickling
+def _mixed():
+    """Chamber force into one wheel, and a flow element's output variable into
+    the other (a plumbing check of a source group with flow ports)."""
+    net = netsim.Network("mixed")
+    net.add(Supply("s", pressure=800e3))
+    net.add(Orifice("valve", area=4e-6))
+    net.add(BrakeChamber.type24("chamber"))
+    net.connect("s.port", "valve.a")
+    net.connect("valve.b", "chamber.port")
+    net.add(Vehicle("vehicle", mass=2000.0, front_fraction=0.5, cg_height=0.8, wheelbase=3.0, speed=10.0,
+                    front_wheels=1, rear_wheels=1))
+    for w in ("wf", "wr"):
+        net.add(Wheel(w, speed=10.0))
+    net.connect("wf.road", "vehicle.front")
+    net.connect("wr.road", "vehicle.rear")
+    net.link("chamber.force", "wf.push_force")
+    net.link("valve.mdot", "wr.push_force")
+    return net
+
+
+def test_pickled_networks_and_assemblies_keep_their_links():
+    """Networks pickle with their links (the assembly is rebuilt); an assembly
+    pickled itself (new group objects, new ids) evaluates its links exactly as
+    the original, also for a source variable of a flow element."""
+    net = _mixed()
+    asm = net.assemble()
+    x = asm.x0.copy()
+    x[asm.state_index["chamber.p"]] = 500e3
+    x[asm.state_index["chamber.x"]] = 0.02
+    u = asm.u0.copy()
+    d0, out0 = asm.evaluate(x, u.copy(), want_outputs=True)
+    assert out0["wr.brake_capacity"] > 0 and out0["wf.brake_capacity"] > 0
+    for clone in (pickle.loads(pickle.dumps(asm)), pickle.loads(pickle.dumps(net)).assemble()):
+        d1, out1 = clone.evaluate(x, u.copy(), want_outputs=True)
+        np.testing.assert_array_equal(d1, d0)
+        for k in out0:
+            np.testing.assert_array_equal(out1[k], out0[k], err_msg=k)
+    back = pickle.loads(pickle.dumps(net))
+    assert links_of(back) == links_of(net)
+    _same_run(net.simulate(0.05, output_step=1e-3), back.simulate(0.05, output_step=1e-3))
+
+
+def test_compiled_paths_do_not_skip_links():
+    """A network of compiled components with a link: the compiled whole-network
+    kernel does not evaluate links, so the assembly must not use it (the
+    numpy path evaluates them) and Rosenbrock23 must refuse with a clear error
+    instead of integrating the model without its links."""
+    net = netsim.Network("lk")
+    net.add(Reservoir("tank", volume=1e-3, pressure=800e3))
+    net.add(Orifice("o", area=5e-6))
+    net.add(Atmosphere("atm"))
+    net.add(BrakeChamber.type24("ch"))
+    net.add(Orifice("o2", area=5e-6))
+    net.add(Supply("s", pressure=800e3))
+    net.connect("tank.port", "o.a"); net.connect("o.b", "atm.port")
+    net.connect("s.port", "o2.a"); net.connect("o2.b", "ch.port")
+    assert net.assemble()._compiled_rhs() is not None  # without the link: all compiled
+    net.link("ch.x", "o.opening")
+    asm = net.assemble()
+    assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
+    with pytest.raises(netsim.InputError, match="signal links"):
+        net.simulate(0.01, method="Rosenbrock23")
+
+
+# ------------------------------------------------------------- studies
+def test_study_over_a_stopping_scenario_with_a_controller_factory():
+    """A Study of the rig with ABS controllers made per variant: its rows are
+    the single runs of each variant with the same controllers (serial and
+    process pool alike), a heavier vehicle decelerates less, and bad controller
+    names are errors before anything runs."""
+    net = _rig()
+    metrics = {"v_end": netsim.metrics.final("vehicle.v"), "slip": netsim.metrics.peak("wheel_fl.slip")}
+    m = net["vehicle"].params.mass
+    study = netsim.Study(base=net, variants={"base": {}, "heavy": {"vehicle.mass": 1.5 * m}}, t_end=0.25,
+                         inputs=INPUTS, metrics=metrics, controllers=lambda n: stopping.controllers(n))
+    serial = study.run(executor="serial", progress=False)
+    assert list(serial.error) == ["", ""]
+    single = _stop(net)
+    assert serial.v_end[0] == single.final("vehicle.v")
+    assert serial.slip[0] == float(single["wheel_fl.slip"].max())
+    assert serial.v_end[1] > serial.v_end[0]  # same brakes, 1.5x the mass: less speed lost
+    local = study.run(executor="local", workers=2, progress=False)
+    assert local[["v_end", "slip"]].equals(serial[["v_end", "slip"]])
+    # a list of controllers (reset before each run) gives the same table
+    listed = netsim.Study(base=net, variants={"base": {}, "heavy": {"vehicle.mass": 1.5 * m}}, t_end=0.25,
+                          inputs=INPUTS, metrics=metrics, controllers=stopping.controllers(net))
+    assert listed.run(executor="serial", progress=False)[["v_end", "slip"]].equals(serial[["v_end", "slip"]])
+    with pytest.raises(netsim.InputError, match="not a state, variable or input"):
+        netsim.Study(base=net, t_end=0.1, inputs=INPUTS, metrics=metrics,
+                     controllers=lambda n: stopping.controllers(n) + [
+                         netsim.controllers.StopWhen("vehicle.speed", below=0.1)])
+    with pytest.raises(netsim.InputError, match="a single controller goes in a list"):
+        netsim.Study(base=net, t_end=0.1, inputs=INPUTS, metrics=metrics,
+                     controllers=netsim.controllers.StopWhen("vehicle.v", below=0.1))
+    with pytest.raises(netsim.InputError, match="linked"):
+        netsim.Study(base=net, t_end=0.1, inputs={"wheel_fl.push_force": 1e3}, metrics=metrics)
