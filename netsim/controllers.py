@@ -385,6 +385,43 @@ class _ScipyStepper:
         return np.asarray(self.dense(t), dtype=float)
 
 
+class _RosenbrockStepper:
+    """``method="Rosenbrock23"``: the compiled segment integrator
+    (:meth:`~netsim.assembly.Assembly.compiled_integrator`, whose steps end
+    exactly on the requested times) advanced sample by sample from the last
+    state, the step size carried over; a restart only takes the new inputs
+    and starts again from a small step."""
+
+    def __init__(self, asm, rtol, atol_vec, max_step):
+        self.integ = asm.compiled_integrator()
+        if self.integ is None:
+            why = " (it has signal links, net.link)" if asm.links is not None else ""
+            raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
+                             f"(components._compiled) and no signal links; {asm.network.name!r} has not{why}")
+        self.asm, self.rtol, self.atol, self.max_step = asm, rtol, atol_vec, max_step
+
+    def restart(self, t, x, fun, t_bound):
+        self.t, self.x = t, np.array(x, dtype=float)
+        self.u = np.array(fun.inputs(t), dtype=float)
+        self.h = min(1e-6, (t_bound - t) / 10.0)
+
+    def advance(self, t):
+        if t <= self.t:
+            return self.x.copy()
+        asm = self.asm
+        Y, status, nf, _, h, done = self.integ(self.x, self.u, self.t, np.array([t]), self.rtol, self.atol,
+                                               asm.state_scale, self.max_step, self.h)
+        asm.nfev += nf
+        if status != 0 or done < 1 or not np.all(np.isfinite(Y[0])):
+            why = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
+            raise SolverError(f"Rosenbrock23 failed between t = {self.t:.6g} s and {t:.6g} s: "
+                              f"{why.get(status, 'non-finite state')}")
+        self.t, self.x = t, Y[0].copy()
+        if h > 0 and math.isfinite(h):
+            self.h = h
+        return self.x.copy()
+
+
 def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="CVODE",
              initial=None, t_start=0.0, max_step=None, breakpoints=()):
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
@@ -496,7 +533,11 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
         for i, s in var_idx:
             u[i] = s(t)
 
+    if method == "Rosenbrock23" and var_idx:
+        raise InputError("method='Rosenbrock23' takes piecewise-constant inputs only (Constant, Step, Schedule, "
+                         f"Pulses), not {', '.join(asm.input_names[i] for i, _ in var_idx)}")
     stepper = (_CvodeStepper(asm, rtol, atol * asm.state_scale, max_step) if method == "CVODE"
+               else _RosenbrockStepper(asm, rtol, atol * asm.state_scale, max_step) if method == "Rosenbrock23"
                else _ScipyStepper(asm, method, rtol, atol * asm.state_scale, max_step))
 
     def read(b, t, x, u, cache):

@@ -270,3 +270,63 @@ def test_study_over_a_stopping_scenario_with_a_controller_factory():
                      controllers=netsim.controllers.StopWhen("vehicle.v", below=0.1))
     with pytest.raises(netsim.InputError, match="linked"):
         netsim.Study(base=net, t_end=0.1, inputs={"wheel_fl.push_force": 1e3}, metrics=metrics)
+
+
+def test_networks_pickle_after_running_on_the_compiled_path():
+    """A network that has run (its assembly holding the compiled rhs closure
+    and solver caches) pickles for a study's workers, and the copy runs the
+    same to the last bit on the compiled path."""
+    from layouts import seed_rig
+
+    net = seed_rig.build()
+    inputs = {"mod.command": 1.0}
+    a = net.simulate(0.05, inputs=inputs)
+    asm = net.assemble()
+    assert asm._crhs not in (None, False)  # the compiled rhs was built and used
+    back = pickle.loads(pickle.dumps(net))
+    clone = pickle.loads(pickle.dumps(asm))
+    assert clone._crhs is False and back._assembly is None
+    _same_run(a, back.simulate(0.05, inputs=inputs))
+    x = asm.x0 * 1.01
+    np.testing.assert_array_equal(clone.rhs(0.0, x, asm.u0.copy()), asm.rhs(0.0, x, asm.u0.copy()))
+
+
+def test_linear_analysis_refuses_linked_inputs():
+    """A linked input is overwritten by its link in every evaluation: as a
+    linearization input its column would be silently zero, as an operating
+    point input silently ignored; both are errors naming the link."""
+    net = _mixed()
+    with pytest.raises(netsim.InputError, match=r"'wf.push_force' is linked to 'chamber.force'"):
+        net.linearize(inputs=["wf.push_force"], outputs=["wf.omega"])
+    with pytest.raises(netsim.InputError, match="linked"):
+        net.to_control(inputs=["wf.push_force"], outputs=["wf.omega"])
+    with pytest.raises(netsim.InputError, match="linked"):
+        net.operating_point(inputs={"wr.push_force": 100.0}, solve=False)
+
+
+def test_rosenbrock23_with_sampled_controllers():
+    """``simulate(method="Rosenbrock23", controllers=...)`` (issue 6's compiled
+    integrator with issue 7's controllers; was a KeyError): a 1 ms pressure
+    band controller on the seed rig (build below 40 psig, exhaust above 50,
+    hold between) makes the same command history as with CVODE, and the
+    pressures agree within the integration tolerance (rtol 1e-7 of ~4e5 Pa:
+    a few Pa)."""
+    from layouts import seed_rig
+    from netsim.controllers import sampled
+    from netsim.units import psig
+
+    @sampled(period=1e-3, reads=["chamber.p"], sets=["mod.command"])
+    def band(t, v):
+        p = v["chamber.p"]
+        return {"mod.command": 1.0 if p < psig(40) else (-1.0 if p > psig(50) else 0.0)}
+
+    net = seed_rig.build()
+    a = net.simulate(0.3, controllers=[band], rtol=1e-7)
+    b = net.simulate(0.3, controllers=[band], rtol=1e-7, method="Rosenbrock23")
+    assert a.stats["restarts"] >= 2 and b.stats["restarts"] == a.stats["restarts"]
+    for k in (0, 1):
+        np.testing.assert_array_equal(b.commands["mod.command"][k], a.commands["mod.command"][k])
+    np.testing.assert_allclose(b["chamber.p"], a["chamber.p"], rtol=0, atol=20.0)
+    assert psig(40) - 5e3 < b.final("chamber.p") < psig(50) + 5e3
+    with pytest.raises(netsim.InputError, match="piecewise-constant"):
+        net.simulate(0.01, controllers=[band], method="Rosenbrock23", inputs={"supply.pressure": lambda t: 9e5})
