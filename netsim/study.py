@@ -309,7 +309,7 @@ class Study:
         self.metrics = dict(metrics or {})
         if not self.metrics:
             raise InputError("Study: give at least one metric, {name: metric}")
-        signals = set(asm.state_names) | set(asm.variable_names)
+        signals = set(asm.state_names) | set(asm.variable_names) | set(asm.input_names)  # inputs: commands too
         for k, m in self.metrics.items():
             if not callable(m):
                 raise InputError(f"Study metric {k!r} is not callable ({m!r})")

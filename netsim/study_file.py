@@ -150,6 +150,12 @@ def load_study(path):
         if sc not in scen:
             raise FileFormatError(f"{where}: scenario {sc!r} is not a scenario of the base "
                                   f"(scenarios: {', '.join(scen) or 'none'})")
+        other = set(scen[sc]) - {"build", "t_end", "inputs", "description"}
+        if other:  # e.g. layouts.stopping's {"run": {...}}: controllers in the loop, not data a study file holds
+            raise FileFormatError(
+                f"{where}: scenario {sc!r} of the base is not a (build, t_end, inputs) scenario (it has "
+                f"{', '.join(sorted(other))}); write scenario: {{t_end: ..., inputs: {{...}}}}, or run it from "
+                f"Python with netsim.Study(..., controllers=...)")
         build = {**scen[sc].get("build", {}), **build}
         inputs, t_end = dict(scen[sc].get("inputs") or {}), scen[sc].get("t_end")
     elif isinstance(sc, dict):

@@ -12,18 +12,15 @@ the same order. Every bad name or value is an error before anything runs.
 from __future__ import annotations
 
 import copy
-import difflib
 from typing import Any, Mapping
 
 from .component import Component
 from .errors import NetworkError, ParameterError
+from .network import _suggest  # one helper for every 'did you mean'
 
 __all__ = ["with_params", "replace", "apply_variant", "check_variant"]
 
 
-def _suggest(name: str, options) -> str:
-    close = difflib.get_close_matches(name, list(options), n=3)
-    return f"; did you mean {', '.join(repr(c) for c in close)}?" if close else ""
 
 
 def _split(net, key: Any) -> tuple[str, str]:

@@ -245,7 +245,8 @@ def test_study_over_a_stopping_scenario_with_a_controller_factory():
     process pool alike), a heavier vehicle decelerates less, and bad controller
     names are errors before anything runs."""
     net = _rig()
-    metrics = {"v_end": netsim.metrics.final("vehicle.v"), "slip": netsim.metrics.peak("wheel_fl.slip")}
+    metrics = {"v_end": netsim.metrics.final("vehicle.v"), "slip": netsim.metrics.peak("wheel_fl.slip"),
+               "hold": netsim.metrics.peak("mod_fl.hold")}  # a controller-driven input is a signal too
     m = net["vehicle"].params.mass
     study = netsim.Study(base=net, variants={"base": {}, "heavy": {"vehicle.mass": 1.5 * m}}, t_end=0.25,
                          inputs=INPUTS, metrics=metrics, controllers=lambda n: stopping.controllers(n))
@@ -255,6 +256,7 @@ def test_study_over_a_stopping_scenario_with_a_controller_factory():
     assert serial.v_end[0] == single.final("vehicle.v")
     assert serial.slip[0] == float(single["wheel_fl.slip"].max())
     assert serial.v_end[1] > serial.v_end[0]  # same brakes, 1.5x the mass: less speed lost
+    assert serial.hold[0] == float(single["mod_fl.hold"].max()) and serial.hold[0] in (0.0, 1.0)
     local = study.run(executor="local", workers=2, progress=False)
     assert local[["v_end", "slip"]].equals(serial[["v_end", "slip"]])
     # a list of controllers (reset before each run) gives the same table
@@ -330,3 +332,16 @@ def test_rosenbrock23_with_sampled_controllers():
     assert psig(40) - 5e3 < b.final("chamber.p") < psig(50) + 5e3
     with pytest.raises(netsim.InputError, match="piecewise-constant"):
         net.simulate(0.01, controllers=[band], method="Rosenbrock23", inputs={"supply.pressure": lambda t: 9e5})
+
+
+def test_a_study_file_refuses_a_stopping_scenario(tmp_path):
+    """layouts.stopping's scenarios run with controllers (stopping.run); a study
+    file holds no controllers, and must not silently run a coasting vehicle."""
+    from netsim.serialize import FileFormatError
+    from netsim.study_file import load_study
+
+    f = tmp_path / "stop.yaml"
+    f.write_text("base: {layout: stopping, build: {rig: true}}\nscenario: rig-ice-abs\nt_end: 0.1\n"
+                 "metrics: {v: {final: vehicle.v}}\n")
+    with pytest.raises(FileFormatError, match=r"scenario 'rig-ice-abs'.*it has run.*controllers="):
+        load_study(f)
