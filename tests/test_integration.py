@@ -345,3 +345,16 @@ def test_a_study_file_refuses_a_stopping_scenario(tmp_path):
                  "metrics: {v: {final: vehicle.v}}\n")
     with pytest.raises(FileFormatError, match=r"scenario 'rig-ice-abs'.*it has run.*controllers="):
         load_study(f)
+
+
+@pytest.mark.parametrize("kw", [{}, {"trailer": True}, {"control": "ebs"}, {"surface": "wet", "surface_right": "ice"}])
+def test_every_stopping_network_round_trips_through_yaml(kw):
+    """The bobtail, tractor-trailer (its trailer axle group and eight wheels),
+    EBS and split-friction stops: the loaded network is the same model (dict,
+    links in order, meta with the trailer and surface facts, state and input
+    vectors)."""
+    net = stopping.build(**kw)
+    back = serialize.loads(serialize.dumps(net, "yaml"), "yaml")
+    assert back.to_dict() == net.to_dict() and back.meta == net.meta
+    assert links_of(back) == links_of(net) and len(links_of(net)) == len(net.meta["stopping"]["wheels"])
+    assert back.state_names == net.state_names and back.input_names == net.input_names
