@@ -94,11 +94,24 @@ def _cmd_run(args) -> int:
         sc = scenarios[args.scenario]
     else:
         sc = {"build": {}, "t_end": 1.0, "inputs": {}}
-    net = mod.build(**{**sc.get("build", {}), **_overrides(args.set)})
-    t_end = args.t_end if args.t_end is not None else sc.get("t_end", 1.0)
-    res = net.simulate(t_end=t_end, output_step=args.output_step, inputs=sc.get("inputs") or None,
-                       rtol=args.rtol)
-    print(summarize(res))
+    if "run" in sc or (args.scenario is None and scenarios and all("run" in d for d in scenarios.values())):
+        # closed-loop scenarios (layouts.stopping): the layout's own run() drives its controllers
+        if "run" not in sc:
+            raise NetsimError(f"layout {args.layout!r} runs closed-loop scenarios only; pick one with "
+                              f"--scenario ({', '.join(scenarios)})")
+        kw = {**sc["run"], **_overrides(args.set)}
+        if args.t_end is not None:
+            kw["t_end"] = args.t_end
+        report = mod.run(output_step=args.output_step, rtol=args.rtol, **kw)
+        res = report.result
+        print(summarize(res))
+        print(", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in report.row().items()))
+    else:
+        net = mod.build(**{**sc.get("build", {}), **_overrides(args.set)})
+        t_end = args.t_end if args.t_end is not None else sc.get("t_end", 1.0)
+        res = net.simulate(t_end=t_end, output_step=args.output_step, inputs=sc.get("inputs") or None,
+                           rtol=args.rtol)
+        print(summarize(res))
     if args.csv:
         res.to_csv(args.csv)
         print(f"wrote {args.csv}")
@@ -106,7 +119,7 @@ def _cmd_run(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        res.plot(_main_pressures(res), path=args.plot, title=f"{net.name}: {args.scenario or 'default'}")
+        res.plot(_main_pressures(res), path=args.plot, title=f"{args.layout}: {args.scenario or 'default'}")
         print(f"wrote {args.plot}")
     return 0
 

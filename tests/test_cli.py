@@ -61,3 +61,14 @@ def test_bode_command(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "DC gain" in out and "dominant poles" in out and png.stat().st_size > 5000
     assert main(["bode", "seed_rig", "--input", "mod.duty", "--output", "chamber.p"]) == 2
+
+
+def test_run_closed_loop_layout(capsys):
+    """layouts.stopping's scenarios need their controllers: the CLI runs them
+    through the layout's run() (a short rig stop), and refuses to run the
+    layout without a scenario instead of simulating a coasting vehicle."""
+    assert main(["run", "stopping"]) == 2
+    assert "closed-loop scenarios only" in capsys.readouterr().err
+    assert main(["run", "stopping", "--scenario", "rig-ice-abs", "--t-end", "0.3", "--output-step", "0.01"]) == 0
+    out = capsys.readouterr().out
+    assert "distance" in out and "cycles" in out
