@@ -427,7 +427,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
     (same parameters as :func:`netsim.solver.simulate`)."""
     from .results import Result
-    from .solver import _METHODS, _check_values, _checked_rhs, _positive, _signals
+    from .solver import _METHODS, _positive, _segment_fun, _signals
 
     t0 = float(t_start)
     if not math.isfinite(t0):
@@ -505,27 +505,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
             history[i] = [(t0, float(u[i]))]
 
     def make_fun(u):
-        if var_idx:
-            def inputs_at(t, u=u):
-                for i, s in var_idx:
-                    v = s(t)
-                    if not math.isfinite(v):
-                        raise InputError(f"input {asm.input_names[i]!r} is {v} at t = {t:.6g} s")
-                    u[i] = v
-                if checked:
-                    _check_values(asm, u, checked, t)
-                return u
-
-            def fun(t, y, inputs_at=inputs_at):
-                return _checked_rhs(asm, t, y, inputs_at(t), where)
-        else:
-            def inputs_at(t, u=u):
-                return u
-
-            def fun(t, y, u=u):
-                return _checked_rhs(asm, t, y, u, where)
-        fun.inputs = inputs_at
-        return fun
+        return _segment_fun(asm, u, var_idx, checked, where)
 
     def set_signals(t):
         for i, s in const_idx:

@@ -110,6 +110,34 @@ def _diagnose(asm, t, x, u):
     return "fastest states: " + "; ".join(parts) + " - likely a parameter making the model too stiff or unstable"
 
 
+def _segment_fun(asm, u, var_idx, checked, where):
+    """``fun(t, y)`` of one segment with the input vector ``u``: the continuous
+    inputs ``var_idx`` (``(index, signal)``) are evaluated and checked at every
+    call, the others stay as they are in ``u``; ``fun.inputs(t)`` gives the
+    input vector at ``t``."""
+    if var_idx:
+        def inputs_at(t, u=u):
+            for i, s in var_idx:
+                v = s(t)
+                if not math.isfinite(v):
+                    raise InputError(f"input {asm.input_names[i]!r} is {v} at t = {t:.6g} s")
+                u[i] = v
+            if checked:
+                _check_values(asm, u, checked, t)
+            return u
+
+        def fun(t, y, inputs_at=inputs_at):
+            return _checked_rhs(asm, t, y, inputs_at(t), where)
+    else:
+        def inputs_at(t, u=u):
+            return u
+
+        def fun(t, y, u=u):
+            return _checked_rhs(asm, t, y, u, where)
+    fun.inputs = inputs_at
+    return fun
+
+
 class _Segment:
     """What an integrator returns for one segment: ``t``, ``y`` (n_states, n_t)."""
 
@@ -339,26 +367,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
         u = u_base.copy()
         for i, s in const_idx:
             u[i] = s(a)
-        if var_idx:
-            def inputs_at(t, u=u):
-                for i, s in var_idx:
-                    v = s(t)
-                    if not math.isfinite(v):
-                        raise InputError(f"input {asm.input_names[i]!r} is {v} at t = {t:.6g} s")
-                    u[i] = v
-                if checked:
-                    _check_values(asm, u, checked, t)
-                return u
-
-            def fun(t, y, inputs_at=inputs_at):
-                return _checked_rhs(asm, t, y, inputs_at(t), where)
-        else:
-            def inputs_at(t, u=u):
-                return u
-
-            def fun(t, y, u=u):
-                return _checked_rhs(asm, t, y, u, where)
-        fun.inputs = inputs_at
+        fun = _segment_fun(asm, u, var_idx, checked, where)
         last = b == t1
         mask = (grid >= a) & ((grid <= b) if last else (grid < b))
         t_eval = grid[mask]
