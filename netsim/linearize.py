@@ -180,6 +180,7 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
     and Newton is tried again. The result carries its residual, so a point that
     is not an equilibrium is never mistaken for one.
     """
+    network._check_not_linked(list(inputs or {}), "operating_point inputs")
     asm = network.assemble()
     u = _input_vector(asm, inputs, t)
     x0 = _initial_vector(asm, initial)
@@ -325,6 +326,7 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
 
     asm = network.assemble()
     inputs, outputs = list(inputs), list(outputs)
+    network._check_not_linked(inputs, "linearize inputs")
     _names_check(asm, inputs, "linearize inputs", asm.input_index)
     for n in inputs:
         spec = asm.input_specs[asm.input_index[n]]
@@ -457,6 +459,7 @@ def to_control(network, inputs, outputs, name: str | None = None):
 
     asm = network.assemble()
     inputs, outputs = list(inputs), list(outputs)
+    network._check_not_linked(inputs, "to_control inputs")
     _names_check(asm, inputs, "to_control inputs", asm.input_index)
     allowed = set(asm.state_index) | set(asm.input_index) | set(asm.variable_names)
     _names_check(asm, outputs, "to_control outputs", allowed)

@@ -259,7 +259,6 @@ class Network:
         :func:`netsim.linearize.operating_point`."""
         from .linearize import operating_point
 
-        self._check_not_linked(inputs, "operating_point inputs")
         return operating_point(self, inputs=inputs, initial=initial, t=t, solve=solve, tol=tol, branch=branch)
 
     def _check_not_linked(self, names, what) -> None:
@@ -274,14 +273,12 @@ class Network:
         :func:`netsim.linearize.linearize`."""
         from .linearize import linearize
 
-        self._check_not_linked(inputs, "linearize inputs")
         return linearize(self, inputs, outputs, at=at, **kw)
 
     def to_control(self, inputs, outputs, name=None):
         """The network as a ``control.NonlinearIOSystem``; see :func:`netsim.linearize.to_control`."""
         from .linearize import to_control
 
-        self._check_not_linked(inputs, "to_control inputs")
         return to_control(self, inputs, outputs, name=name)
 
     # ----------------------------------------------------------- simulation

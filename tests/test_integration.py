@@ -304,6 +304,13 @@ def test_linear_analysis_refuses_linked_inputs():
         net.to_control(inputs=["wf.push_force"], outputs=["wf.omega"])
     with pytest.raises(netsim.InputError, match="linked"):
         net.operating_point(inputs={"wr.push_force": 100.0}, solve=False)
+    # the module functions guard themselves too, not only the Network methods
+    from netsim import linearize as lz
+
+    with pytest.raises(netsim.InputError, match="linked"):
+        lz.linearize(net, ["wf.push_force"], ["wf.omega"])
+    with pytest.raises(netsim.InputError, match="linked"):
+        lz.operating_point(net, inputs={"wr.push_force": 100.0}, solve=False)
 
 
 def test_rosenbrock23_with_sampled_controllers():
