@@ -135,6 +135,23 @@ def samples(ranges: Mapping[str, Any], n: int, seed: int = 0, method: str = "ran
     return out
 
 
+def _check_simulate(simulate: Mapping[str, Any], t_end: float) -> None:
+    """The simulate keywords of a study checked as :func:`netsim.solver.simulate` checks them,
+    before anything runs (otherwise every variant would fail with the same error)."""
+    from .solver import _METHODS, _positive
+
+    for k in ("output_step", "rtol", "atol", "max_step"):
+        if simulate.get(k) is not None:
+            _positive(simulate[k], f"Study: {k}")
+    if "method" in simulate and simulate["method"] not in _METHODS:
+        raise InputError(f"Study: method must be one of {_METHODS}, not {simulate['method']!r}")
+    t0 = simulate.get("t_start", 0.0)
+    if not (isinstance(t0, (int, float)) and math.isfinite(t0) and t0 < t_end):
+        raise InputError(f"Study: t_start must be a finite number below t_end ({t_end}), not {t0!r}")
+    if "output_step" in simulate and float(simulate["output_step"]) > t_end - t0:
+        raise InputError(f"Study: output_step ({simulate['output_step']}) is longer than the run ({t_end - t0} s)")
+
+
 def _describe(value: Any) -> Any:
     """A table cell for a variant value (a replacement component is shown as its class)."""
     if isinstance(value, Component):
@@ -294,6 +311,7 @@ class Study:
         bad = set(simulate) - {"output_step", "rtol", "atol", "method", "max_step", "breakpoints", "t_start"}
         if bad:
             raise InputError(f"Study: unknown simulate keyword(s) {sorted(bad)}")
+        _check_simulate(simulate, float(t_end))
         from .solver import _signals
 
         inputs = dict(inputs or {})

@@ -133,6 +133,37 @@ def test_study_checks_names_before_running():
         netsim.Study(base=net, t_end=0.1, inputs={"mod.command": 2.0}, metrics=m)
     with pytest.raises(netsim.InputError, match="executor"):
         netsim.Study(base=net, t_end=0.1, metrics=m).run(executor="threads")
+    # simulate keywords are checked up front too (each would fail every variant with the same error)
+    for kw, msg in ((dict(rtol=-1e-3), "Study: rtol must be a finite positive"),
+                    (dict(atol=float("nan")), "Study: atol must be a finite positive"),
+                    (dict(output_step=0.0), "Study: output_step must be a finite positive"),
+                    (dict(output_step=0.5), r"output_step \(0.5\) is longer than the run"),
+                    (dict(max_step=-1.0), "Study: max_step"),
+                    (dict(method="Euler"), "Study: method must be one of"),
+                    (dict(t_start=0.2), "t_start must be a finite number below t_end")):
+        with pytest.raises(netsim.InputError, match=msg):
+            netsim.Study(base=net, t_end=0.1, metrics=m, **kw)
+
+
+def test_overshoot_of_an_underdamped_second_order_step():
+    """Unit step of an underdamped second-order system (zeta = 0.3): y = 1 -
+    exp(-zeta w t) (cos(wd t) + zeta / sqrt(1 - zeta^2) sin(wd t)), wd = w sqrt(1 -
+    zeta^2); its peak overshoot is exp(-pi zeta / sqrt(1 - zeta^2)) = 0.3723
+    (Ogata, Modern Control Engineering, sec. 5-3). A falling copy has the same
+    (under)shoot; ``until`` cuts the window before the peak (t_p = pi / wd):
+    then the last sample is the largest and the overshoot is 0."""
+    from netsim.results import Result
+
+    zeta, w = 0.3, 2 * math.pi
+    wd = w * math.sqrt(1 - zeta ** 2)
+    t = np.linspace(0.0, 20.0, 200001)
+    y = 1 - np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+    res = Result(t, {"s.y": 5e5 + 1e5 * y, "s.z": 5e5 - 1e5 * y}, {"s.y": "Pa", "s.z": "Pa"})
+    expected = math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
+    assert expected == pytest.approx(0.3723, abs=1e-4)
+    assert metrics.overshoot("s.y")(res) == pytest.approx(expected, rel=1e-6)
+    assert metrics.overshoot("s.z")(res) == pytest.approx(expected, rel=1e-6)
+    assert metrics.overshoot("s.y", until=0.9 * math.pi / wd)(res) == 0.0
 
 
 def test_component_swap_variants_and_labels():
