@@ -117,9 +117,11 @@ class VariableSpec:
 
 class Parameters(pydantic.BaseModel):
     """Base of component parameter models: unknown keywords are errors,
-    assignments are validated, values are immutable after construction."""
+    assignments are validated, values are immutable after construction, and
+    float values must be finite (pydantic's default lets +inf through a
+    ``gt``/``ge`` bound, e.g. ``area=inf`` or ``.inf`` in a network file)."""
 
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False)
 
 
 @dataclass(frozen=True)
