@@ -103,6 +103,12 @@ class ThresholdABS(Controller):
         if not 0 <= slip_reapply < slip_exhaust:
             raise InputError(f"ThresholdABS {modulator!r}: need 0 <= slip_reapply ({slip_reapply}) "
                              f"< slip_exhaust ({slip_exhaust})")
+        if not slip_exhaust < 1.0:  # slip is at most 1 (locked wheel): the exhaust trigger could never fire
+            raise InputError(f"ThresholdABS {modulator!r}: slip_exhaust must be below 1 (a locked wheel), "
+                             f"not {slip_exhaust!r}")
+        for k, v in dict(slip_min=slip_min, accel_hold=accel_hold, v_min=v_min).items():
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"ThresholdABS {modulator!r}: {k} must be a finite number >= 0, not {v!r}")
         self.vehicle = vehicle
         self.period = float(period)
         self.slip_exhaust, self.slip_reapply, self.slip_min = slip_exhaust, slip_reapply, slip_min
@@ -204,9 +210,20 @@ class EBSController(Controller):
     def __init__(self, valves: Sequence[str], demand: Callable[[float], float], p_max: float,
                  shares: Sequence[float] | None = None, sensors: Sequence[str] | None = None,
                  ki: float = 0.0, period: float = 1e-3, p_atm: float = 101325.0):
-        self.valves = tuple(valves)
+        self.valves = (valves,) if isinstance(valves, str) else tuple(valves)
+        if not self.valves:
+            raise InputError("EBSController: give at least one valve")
         if not callable(demand):
             raise InputError("EBSController: demand must be a callable demand(t) in [0, 1]")
+        for k, v in dict(p_max=p_max, p_atm=p_atm, ki=ki, period=period).items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and (v >= 0 if k == "ki" else v > 0)):
+                raise InputError(f"EBSController: {k} must be a finite {'non-negative' if k == 'ki' else 'positive'} "
+                                 f"number, not {v!r}")
+        if not p_max > p_atm:
+            raise InputError(f"EBSController: p_max ({p_max} Pa, absolute) must be above p_atm ({p_atm} Pa)")
+        if shares is not None and not all(isinstance(k, (int, float)) and math.isfinite(k) and k >= 0
+                                          for k in shares):
+            raise InputError(f"EBSController: shares must be finite numbers >= 0, not {list(shares)!r}")
         self.demand, self.p_max, self.p_atm = demand, float(p_max), float(p_atm)
         self.shares = tuple(shares) if shares is not None else (1.0,) * len(self.valves)
         self.sensors = tuple(sensors) if sensors is not None else ()

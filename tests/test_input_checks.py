@@ -25,3 +25,39 @@ def test_parameters_must_be_finite(value):
         Wheel("w", inertia=value)
     with pytest.raises(netsim.ParameterError, match="Modulator 'mod': parameter 'supply_area'"):
         seed_rig.build().with_params({"mod.supply_area": value})
+
+
+@pytest.mark.parametrize("kw, text", [
+    (dict(slip_min=math.nan), "slip_min must be a finite number >= 0"),
+    (dict(accel_hold=math.nan), "accel_hold must be a finite number >= 0"),
+    (dict(v_min=-1.0), "v_min must be a finite number >= 0"),
+    (dict(slip_exhaust=1.5), "slip_exhaust must be below 1"),
+])
+def test_threshold_abs_refuses_bad_thresholds(kw, text):
+    """Every threshold is compared with a measured signal each sample: a NaN
+    threshold makes the comparison always false (the phase never changes), a
+    slip_exhaust >= 1 can never be exceeded (slip <= 1), so each is an error
+    naming the controller and the parameter."""
+    from components.abs import ThresholdABS
+
+    with pytest.raises(netsim.InputError, match=f"ThresholdABS 'mod_fl': {text}"):
+        ThresholdABS("mod_fl", "wheel_fl", **kw)
+
+
+@pytest.mark.parametrize("kw, text", [
+    (dict(p_max=math.nan), "p_max must be a finite positive"),
+    (dict(p_max=50e3), r"p_max \(50000.0 Pa, absolute\) must be above p_atm"),
+    (dict(ki=-1.0, sensors=["ch.p"]), "ki must be a finite non-negative"),
+    (dict(period=0.0), "period must be a finite positive"),
+    (dict(shares=[-0.5]), "shares must be finite numbers >= 0"),
+    (dict(valves=[]), "give at least one valve"),
+])
+def test_ebs_controller_refuses_bad_settings(kw, text):
+    """A NaN p_max made every command NaN (caught only mid-run), p_max below
+    p_atm a command that can only exhaust; each is refused at construction."""
+    from components.abs import EBSController
+
+    args = dict(valves=["v"], demand=lambda t: 0.5, p_max=901325.0)
+    args.update(kw)
+    with pytest.raises(netsim.InputError, match=f"EBSController: {text}"):
+        EBSController(**args)
