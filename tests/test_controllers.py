@@ -2,12 +2,15 @@
 zero-order hold, restarts only where a command changed, the command history,
 stopping, errors; signal links and port domains."""
 
+import math
+
 import numpy as np
 import pytest
 
 import netsim
 from components import Orifice, Reservoir, Supply
 from netsim.controllers import Controller, StopWhen, sampled
+from netsim.gas import LAMBDA2, R_AIR
 from netsim.signals import Schedule
 
 
@@ -95,7 +98,13 @@ def test_samples_at_period_and_offset_read_the_state_there():
 
 def test_function_controller_and_scipy_method():
     """A plain function with a period (netsim.controllers.sampled) works, and
-    with scipy's BDF it gives the CVODE answer."""
+    with scipy's BDF it gives the CVODE answer.
+
+    Bang-bang on 300 kPa: the tank fills through the choked orifice (p / p_s
+    = 0.375 < 0.528) at dp/dt = R T mdot / V = Cd A p_s lambda2 sqrt(R T) / V
+    = 381 kPa/s (isothermal tank, supply at 293.15 K), the valve closes at the
+    first sample at or above 300 kPa, so the final pressure overshoots by at
+    most one period of filling: 300 kPa <= p_end <= 300 kPa + 1 ms x 381 kPa/s."""
     @sampled(period=1e-3, reads=["tank.p"], sets=["o.opening"])
     def bang_bang(t, v):
         return {"o.opening": 1.0 if v["tank.p"] < 300e3 else 0.0}
@@ -103,7 +112,9 @@ def test_function_controller_and_scipy_method():
     net = fill_rig()
     a = net.simulate(t_end=1.0, output_step=1e-2, controllers=[bang_bang])
     b = net.simulate(t_end=1.0, output_step=1e-2, controllers=[bang_bang], method="BDF")
-    assert 300e3 <= a.final("tank.p") < 310e3
+    rate = 0.8 * 3e-6 * 800e3 * LAMBDA2 * math.sqrt(R_AIR * 293.15) / 1e-3
+    assert rate == pytest.approx(381.4e3, rel=1e-3)
+    assert 300e3 <= a.final("tank.p") <= 300e3 + 1e-3 * rate
     assert a.stats["restarts"] == b.stats["restarts"] == 1
     assert abs(a.final("tank.p") - b.final("tank.p")) < 200.0
 
