@@ -30,7 +30,9 @@ def test_energy_balance_kinetic_energy_lost_equals_brake_and_tyre_work():
     lost = ke[0] - ke
     assert lost[-1] > 0.2 * ke[0]            # a real part of the energy went
     assert rep.cycles >= 1                   # and ABS cycled
-    assert np.max(np.abs(lost - work)) < 1e-4 * ke[0]
+    # rtol = 1e-6 and atol 1e-6 x scale 1e5 J = 0.1 J per energy state: 1e-6 of the 206 kJ is the tolerance
+    # level (measured 6e-9; the old bound 1e-4 would have passed a balance off by 20 J)
+    assert np.max(np.abs(lost - work)) < 1e-6 * ke[0]
     # both sinks are positive: the brake dissipates, the tyre slips
     assert np.all(np.diff(res["wheel_rl.e_brake"]) >= -1e-6) and res.final("wheel_rl.e_tyre") > 0
 
