@@ -68,8 +68,8 @@ def _crossing_after(res, name: str, level: float, direction: str, start: float) 
     if direction not in ("rising", "falling"):
         raise InputError(f"direction must be 'rising' or 'falling', not {direction!r}")
     k = int(np.searchsorted(t, start, side="left"))
-    if k >= len(t):
-        return float("nan")
+    if k >= len(t):  # a window after the run is a mistake (t_end too short), not "never reached"
+        raise InputError(f"time_to({name!r}): start = {start} s is after the end of the run ({t[-1]:g} s)")
     if k > 0 and t[k] > start:  # include the interpolated value at start
         y0 = np.interp(start, t, y)
         tt, yy = np.concatenate(([start], t[k:])), np.concatenate(([y0], y[k:]))
@@ -82,6 +82,11 @@ def _crossing_after(res, name: str, level: float, direction: str, start: float) 
     if i == 0:
         return float(tt[0])
     return float(tt[i - 1] + (level - yy[i - 1]) / (yy[i] - yy[i - 1]) * (tt[i] - tt[i - 1]))
+
+
+def _check_time(what: str, name: str, value) -> None:
+    if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise InputError(f"{what}: {name} must be a finite time [s] or None, not {value!r}")
 
 
 class TimeTo(Metric):
@@ -137,6 +142,7 @@ class Overshoot(_Signal):
     unit = "-"
 
     def __init__(self, signal: str, until: float | None = None):
+        _check_time(f"overshoot({signal!r})", "until", until)
         self.signal, self.until = signal, until
 
     def __call__(self, result, network=None) -> float:
@@ -173,6 +179,7 @@ class PushRodForce(Metric):
     unit = "N"
 
     def __init__(self, chamber: str, at: float | None = None):
+        _check_time(f"push_rod_force({chamber!r})", "at", at)
         self.chamber, self.at = chamber, at
 
     def signals(self):
@@ -180,7 +187,13 @@ class PushRodForce(Metric):
 
     def __call__(self, result, network=None) -> float:
         name = f"{self.chamber}.force"
-        return result.final(name) if self.at is None else result.at(name, self.at)
+        if self.at is None:
+            return result.final(name)
+        t = result.time
+        if not t[0] <= self.at <= t[-1]:  # Result.at would hold the end value (np.interp) without a word
+            raise InputError(f"push_rod_force({self.chamber!r}): at = {self.at} s is outside the run "
+                             f"[{t[0]:g}, {t[-1]:g}] s")
+        return result.at(name, self.at)
 
 
 def push_rod_force(chamber: str, at: float | None = None) -> Metric:
@@ -222,6 +235,8 @@ class Timing(Metric):
             raise InputError(f"timing(): standard must be 'fmvss121' or 'ecer13', not {standard!r}")
         if location is not None and test is None:
             raise InputError("timing(): a location needs its test ('apply' or 'release')")
+        if test not in (None, "apply", "release"):
+            raise InputError(f"timing(): test must be 'apply', 'release' or None (all), not {test!r}")
         self.standard, self.test, self.location, self.kw = standard, test, location, dict(kw)
         self.unit = "s" if location is not None else "pass"
 

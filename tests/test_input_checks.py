@@ -61,3 +61,24 @@ def test_ebs_controller_refuses_bad_settings(kw, text):
     args.update(kw)
     with pytest.raises(netsim.InputError, match=f"EBSController: {text}"):
         EBSController(**args)
+
+
+def test_metric_times_outside_the_run_are_errors():
+    """push_rod_force(at=...) read Result.at, which holds the end value for a
+    time after the run (np.interp), and time_to(start=...) after the run gave
+    NaN as if the level were never reached: both are now errors naming the
+    metric; NaN times and unknown timing tests are refused when the metric is made."""
+    from netsim import metrics
+
+    res = seed_rig.build().simulate(t_end=0.05, inputs={"mod.command": 1.0})
+    assert metrics.push_rod_force("chamber", at=0.05)(res) == pytest.approx(res.final("chamber.force"))
+    with pytest.raises(netsim.InputError, match=r"push_rod_force\('chamber'\): at = 0.5 s is outside the run"):
+        metrics.push_rod_force("chamber", at=0.5)(res)
+    with pytest.raises(netsim.InputError, match=r"time_to\('chamber.p'\): start = 0.5 s is after the end"):
+        metrics.time_to("chamber.p", 200e3, start=0.5)(res)
+    with pytest.raises(netsim.InputError, match="until must be a finite time"):
+        metrics.overshoot("chamber.p", until=math.nan)
+    with pytest.raises(netsim.InputError, match="at must be a finite time"):
+        metrics.push_rod_force("chamber", at=math.inf)
+    with pytest.raises(netsim.InputError, match="test must be 'apply', 'release' or None"):
+        metrics.timing("fmvss121", test="aply")
