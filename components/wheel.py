@@ -127,6 +127,7 @@ class Wheel(Component):
         StateSpec("e_tyre", "J", "slip work of the tyre force", scale=1e5),
     )
     inputs = (InputSpec("push_force", "N", "push-rod force on the slack adjuster (negative = none)", default=0.0),)
+    link_inputs = ("push_force",)  # read only by derivatives and outputs: safe as a link target (netsim.links)
     variables = (
         VariableSpec("slip", "-", "longitudinal slip (regularized)"),
         VariableSpec("mu", "-", "tyre-road friction coefficient used"),

@@ -21,8 +21,10 @@ The values are written into the input array passed to ``evaluate`` (its
 linked slots; every caller passes a working copy or the segment's own
 array). So a linked input is seen by the target's ``derivatives`` and ``outputs``
 kernels, not by its ``node_state`` or ``port_flows``: a component meant to be
-a link target must use such an input only in those two kernels (``Wheel``
-uses ``push_force`` only in its derivatives and outputs). A linked input
+a link target must use such an input only in those two kernels and say so
+in its class attribute ``link_inputs`` (``Wheel.link_inputs = ("push_force",)``);
+:func:`link` refuses other targets, and a source whose unit differs from the
+target's (a link has no gain). A linked input
 cannot also be driven by ``inputs=`` or a controller, links may chain
 (a target's output feeding a further link) but not form a cycle.
 
@@ -67,8 +69,10 @@ def link(net, source: str, target: str) -> None:
     Raises
     ------
     NetworkError
-        Unknown names, a target already linked, a link to the same component
-        or a cycle of links.
+        Unknown names, a target already linked, a link to the same component,
+        a target input its class does not declare in ``link_inputs`` (an input
+        used only by its ``derivatives`` and ``outputs`` kernels), source and
+        target units that differ, or a cycle of links.
     """
     src, sname = _split(net, source, "source")
     tgt, tname = _split(net, target, "target")
@@ -84,6 +88,20 @@ def link(net, source: str, target: str) -> None:
             f"{tname!r} (inputs: {', '.join(inputs) or 'none'})")
     if src is tgt:
         raise NetworkError(f"network {net.name!r}: cannot link {source!r} to an input of the same component")
+    safe = tuple(getattr(type(tgt), "link_inputs", ()))
+    if tname not in safe:
+        # the link is written after node_state and port_flows (module docstring): an input those kernels
+        # read would see the value of an earlier evaluation (or the default), not this one's
+        raise NetworkError(
+            f"network {net.name!r}: link target {target!r}: {type(tgt).__name__} does not declare {tname!r} "
+            f"as a link input (its node_state/port_flows may read it before links are evaluated; "
+            f"link inputs of {type(tgt).__name__}: {', '.join(safe) or 'none'}; drive it with inputs= "
+            f"or a controller instead)")
+    units = {sp.name: sp.unit for sp in (*src.state_specs(), *src.variable_specs())}
+    tunit = next(sp.unit for sp in type(tgt).inputs if sp.name == tname)
+    if units[sname] != tunit:
+        raise NetworkError(f"network {net.name!r}: link {source!r} [{units[sname]}] -> {target!r} [{tunit}]: "
+                           f"a link carries the value unchanged, so the units must match")
     links = links_of(net)
     for s, t in links:
         if t == target:

@@ -164,41 +164,38 @@ def test_controller_errors_name_the_controller_and_signal():
 
 
 # ----------------------------------------------------------------- links and domains
-def test_link_feeds_a_state_into_an_input_and_covers_the_jacobian():
-    """net.link("a.p", "o2.opening"-like input) evaluates the source inside the
-    RHS: here the tank pressure sets a Supply's pressure input, so a second
-    tank fed from that supply follows the first. The declared Jacobian pattern
-    must cover a finite-difference Jacobian."""
+def test_links_refuse_inputs_read_before_links_are_evaluated_and_unit_mismatches():
+    """Links are written after node_state and port_flows (netsim.links). A
+    Supply's pressure is read by its node_state, so a link into it was seen
+    one evaluation late: a single rhs call gave the downstream tank dp/dt = 0
+    instead of the 286 kPa/s of the same pressure given as an input (the old
+    test passed only on the persistence of the segment's input array). Such
+    targets are refused; only inputs a class declares in ``link_inputs``
+    (Wheel.push_force) can be linked, with the source in the same unit (a link
+    has no gain). The other link errors: unknown input, already linked, cycle,
+    and a linked input driven by inputs=. The Jacobian coverage of a link is
+    checked on the stopping rig (tests/test_abs.py)."""
+    from components.wheel import Wheel
+    from layouts import stopping
+
     net = fill_rig()
     net.add(Supply("s2", pressure=101325.0))
-    net.add(Orifice("o2", area=3e-6))
-    net.add(Reservoir("tank2", volume=1e-3, pressure=101325.0, thermal="isothermal"))
-    net.connect("s2.port", "o2.a")
-    net.connect("o2.b", "tank2.port")
-    net.link("tank.p", "s2.pressure")
-    res = net.simulate(t_end=2.0, output_step=1e-2)
-    assert np.allclose(res["s2.pressure"], res["tank.p"])
-    assert res.final("tank2.p") > 150e3 and res.final("tank2.p") < res.final("tank.p")
-    asm = net.assemble()
-    x = asm.x0 + np.random.default_rng(1).uniform(0, 3e5, asm.n_states)
-    J = np.empty((asm.n_states, asm.n_states))
-    for j in range(asm.n_states):
-        h = 1e-6 * max(abs(x[j]), asm.state_scale[j])
-        e = np.zeros(asm.n_states)
-        e[j] = h
-        J[:, j] = (asm.rhs(0.0, x + e, asm.u0.copy()) - asm.rhs(0.0, x - e, asm.u0.copy())) / (2 * h)
-    assert not np.any((J != 0) & (asm.jac_sparsity.toarray() == 0))
-    with pytest.raises(netsim.InputError, match="linked"):
-        net.simulate(t_end=0.1, inputs={"s2.pressure": 2e5})
+    net.add(Wheel("w1"))
+    net.add(Wheel("w2"))
+    with pytest.raises(netsim.NetworkError, match="Supply does not declare 'pressure' as a link input"):
+        net.link("tank.p", "s2.pressure")
+    with pytest.raises(netsim.NetworkError, match=r"link 'tank.p' \[Pa\] -> 'w1.push_force' \[N\]: .*units must match"):
+        net.link("tank.p", "w1.push_force")
+    with pytest.raises(netsim.NetworkError, match="has no input 'push_forc'"):
+        net.link("w2.tyre_force", "w1.push_forc")
+    net.link("w2.tyre_force", "w1.push_force")
     with pytest.raises(netsim.NetworkError, match="already linked"):
-        net.link("tank2.p", "s2.pressure")
-    other = fill_rig()
-    other.link("s.mdot", "o.opening")
+        net.link("w2.normal_load", "w1.push_force")
     with pytest.raises(netsim.NetworkError, match="cycle"):
-        other.link("o.mdot", "s.pressure")
-    with pytest.raises(netsim.NetworkError, match="has no input 'presure'"):
-        net.link("tank.p", "s2.presure")
-
+        net.link("w1.tyre_force", "w2.push_force")
+    rig = stopping.build(rig=True)
+    with pytest.raises(netsim.InputError, match="'wheel_fl.push_force' is linked to 'chamber_fl.force'"):
+        rig.simulate(t_end=0.01, inputs={"wheel_fl.push_force": 1e3})
 
 def test_port_domains_do_not_mix():
     from components.vehicle import Vehicle

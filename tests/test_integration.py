@@ -190,7 +190,7 @@ def _mixed():
     net.connect("wf.road", "vehicle.front")
     net.connect("wr.road", "vehicle.rear")
     net.link("chamber.force", "wf.push_force")
-    net.link("valve.mdot", "wr.push_force")
+    net.link("wf.tyre_force", "wr.push_force")   # a flow element's variable as a source (Wheel: flow port)
     return net
 
 
@@ -203,6 +203,7 @@ def test_pickled_networks_and_assemblies_keep_their_links():
     x = asm.x0.copy()
     x[asm.state_index["chamber.p"]] = 500e3
     x[asm.state_index["chamber.x"]] = 0.02
+    x[asm.state_index["wf.omega"]] *= 0.9   # slipping: a tyre force to feed wr.push_force
     u = asm.u0.copy()
     d0, out0 = asm.evaluate(x, u.copy(), want_outputs=True)
     assert out0["wr.brake_capacity"] > 0 and out0["wf.brake_capacity"] > 0
@@ -216,7 +217,7 @@ def test_pickled_networks_and_assemblies_keep_their_links():
     _same_run(net.simulate(0.05, output_step=1e-3), back.simulate(0.05, output_step=1e-3))
 
 
-def test_compiled_paths_do_not_skip_links():
+def test_compiled_paths_do_not_skip_links(monkeypatch):
     """A network of compiled components with a link: the compiled whole-network
     kernel does not evaluate links, so the assembly must not use it (the
     numpy path evaluates them) and Rosenbrock23 must refuse with a clear error
@@ -231,7 +232,10 @@ def test_compiled_paths_do_not_skip_links():
     net.connect("tank.port", "o.a"); net.connect("o.b", "atm.port")
     net.connect("s.port", "o2.a"); net.connect("o2.b", "ch.port")
     assert net.assemble()._compiled_rhs() is not None  # without the link: all compiled
-    net.link("ch.x", "o.opening")
+    # no compiled component declares a link input (Wheel's is numpy only): let Supply's pressure be one
+    # here, so that a network of compiled components gets a link (tank.p [Pa] -> s.pressure [Pa])
+    monkeypatch.setattr(Supply, "link_inputs", ("pressure",), raising=False)
+    net.link("tank.p", "s.pressure")
     asm = net.assemble()
     assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
     with pytest.raises(netsim.InputError, match="signal links"):
