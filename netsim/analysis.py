@@ -166,6 +166,8 @@ def dc_gain(lin, tol: float = 1e-9) -> np.ndarray:
     """
     import warnings
 
+    if not all(hasattr(lin, k) for k in ("A", "B", "C", "D")):
+        raise TypeError(f"dc_gain: expected a state-space model (control.StateSpace), not {type(lin).__name__}")
     A, B, C, D = (np.asarray(m, dtype=float) for m in (lin.A, lin.B, lin.C, lin.D))
     n = A.shape[0]
     S = getattr(lin, "state_scale", None)

@@ -93,9 +93,16 @@ def test_stopped_wheel_holds_and_vehicle_stops_cleanly():
     # the rear (over-braked) wheel is locked for most of the stop
     locked = res["wheel_rl.slip"] > 0.9
     assert locked.mean() > 0.5
-    # distance: mean deceleration between the locked-wheel and the peak friction
+    # distance from the application: at best the whole stop at Burckhardt's peak
+    # friction (dry: 1.17 at slip 0.17); at worst the wheels slide at the locked
+    # value mu(1) = c1 (1 - exp(-c2)) - c3 = 0.76 after the vehicle has coasted
+    # through the pneumatic build-up, bounded by 0.3 s (the rig's chambers pass
+    # 60 psig within about 0.1 s, docs/tutorials/abs.md)
     v0 = 5.0
-    assert v0 ** 2 / (2 * 1.17 * G) < rep.distance < v0 ** 2 / (2 * 0.4 * G) + v0 * 0.3
+    mu_peak = peak_friction(*surface("dry"))[1]
+    mu_locked = float(burckhardt_mu(1.0, *surface("dry")))
+    assert mu_peak == pytest.approx(1.17, abs=0.01) and mu_locked == pytest.approx(0.76, abs=0.01)
+    assert v0 ** 2 / (2 * mu_peak * G) < rep.distance < v0 ** 2 / (2 * mu_locked * G) + v0 * 0.3
 
 
 def test_ice_without_abs_the_wheels_lock():

@@ -94,7 +94,10 @@ def test_apply_branch_matches_nonlinear_step_until_the_piston_stops():
     t = res.time
     dy = res["ch_rv.p"] - op["ch_rv.p"]
     yl, xl = np.asarray(ct.forced_response(analysis.scaled(lin), T=t, U=np.full_like(t, du)).outputs)
-    # the branch holds while its own piston moves down (friction +mu_c): up to the linear lift's peak
+    # the branch holds while its own piston moves down (friction +mu_c): up to the linear lift's peak.
+    # The lift follows the dome through the relay loop, whose slowest oscillatory poles here are
+    # about -129 +- 495j and -173 +- 250j 1/s: a first peak near pi/250 ~ 13 ms at the latest,
+    # and not before the dome has filled through the pilot (~1 ms): the window is the rise, not empty
     stop = int(np.argmax(xl))
     assert 0.001 < t[stop] < 0.02
     err = np.max(np.abs(dy[:stop] - yl[:stop])) / np.max(np.abs(dy[:stop]))
