@@ -199,13 +199,12 @@ def _cmd_bode(args) -> int:
         print(f"bandwidth (-3 dB) {analysis.bandwidth(lin) / (2 * np.pi):.4g} Hz")
     except Exception as exc:  # an integrator or zero DC gain has no bandwidth
         print(f"bandwidth: n/a ({exc})")
-    poles = analysis.dominant_poles(lin)
-    zero = np.abs(poles) < 1e-6 * max(1.0, float(np.max(np.abs(poles)))) if poles.size else np.zeros(0, bool)
-    poles = poles[~zero][: args.poles]
+    all_poles = analysis.dominant_poles(lin)
+    zero = np.abs(all_poles) < 1e-6 * max(1.0, float(np.max(np.abs(all_poles)))) if all_poles.size else np.zeros(0, bool)
+    poles = all_poles[~zero][: args.poles]
     if zero.any():
         print(f"{int(zero.sum())} poles at the origin (closed volumes, pistons held by friction)")
-    unstable = analysis.dominant_poles(lin)
-    unstable = unstable[unstable.real > 1e-9]
+    unstable = all_poles[all_poles.real > 1e-9]
     if unstable.size:
         print("UNSTABLE poles [1/s]: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in unstable))
     print("dominant poles [1/s]: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" if abs(p.imag) > 0 else f"{p.real:.4g}"

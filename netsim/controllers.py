@@ -427,22 +427,9 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
     (same parameters as :func:`netsim.solver.simulate`)."""
     from .results import Result
-    from .solver import _METHODS, _positive, _segment_fun, _signals
+    from .solver import _run_arguments, _segment_fun, _signals
 
-    t0 = float(t_start)
-    if not math.isfinite(t0):
-        raise InputError(f"t_start must be finite, not {t_start!r}")
-    t1 = _positive(t_end, "t_end")
-    if not t1 > t0:
-        raise InputError(f"t_end ({t_end}) must be greater than t_start ({t_start})")
-    dt = _positive(output_step, "output_step")
-    if dt > t1 - t0:
-        raise InputError(f"output_step ({output_step}) is longer than the run ({t1 - t0} s)")
-    rtol = _positive(rtol, "rtol")
-    atol = _positive(atol, "atol")
-    if method not in _METHODS:
-        raise InputError(f"method must be one of {_METHODS}, not {method!r}")
-    max_step = np.inf if max_step is None else _positive(max_step, "max_step")
+    t0, t1, dt, rtol, atol, max_step = _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step)
     if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Iterable):
         raise InputError("controllers must be a list of controllers")
     sigs = _signals(asm, inputs)

@@ -305,16 +305,8 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
     return integrate
 
 
-def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="CVODE",
-             initial=None, t_start=0.0, max_step=None, breakpoints=(), controllers=None):
-    """Integrate ``asm`` (an :class:`~netsim.assembly.Assembly`); see
-    :meth:`netsim.Network.simulate` for the parameters."""
-    if controllers:  # sampled controllers in the loop: netsim.controllers
-        from .controllers import simulate as _controlled
-
-        return _controlled(asm, controllers, t_end, output_step=output_step, inputs=inputs, rtol=rtol,
-                           atol=atol, method=method, initial=initial, t_start=t_start, max_step=max_step,
-                           breakpoints=breakpoints)
+def _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step):
+    """The checked run arguments of a simulation: ``(t0, t1, dt, rtol, atol, max_step)``."""
     t0 = float(t_start)
     if not math.isfinite(t0):
         raise InputError(f"t_start must be finite, not {t_start!r}")
@@ -329,6 +321,20 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     if method not in _METHODS:
         raise InputError(f"method must be one of {_METHODS}, not {method!r}")
     max_step = np.inf if max_step is None else _positive(max_step, "max_step")
+    return t0, t1, dt, rtol, atol, max_step
+
+
+def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, method="CVODE",
+             initial=None, t_start=0.0, max_step=None, breakpoints=(), controllers=None):
+    """Integrate ``asm`` (an :class:`~netsim.assembly.Assembly`); see
+    :meth:`netsim.Network.simulate` for the parameters."""
+    if controllers:  # sampled controllers in the loop: netsim.controllers
+        from .controllers import simulate as _controlled
+
+        return _controlled(asm, controllers, t_end, output_step=output_step, inputs=inputs, rtol=rtol,
+                           atol=atol, method=method, initial=initial, t_start=t_start, max_step=max_step,
+                           breakpoints=breakpoints)
+    t0, t1, dt, rtol, atol, max_step = _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step)
     sigs = _signals(asm, inputs)
     x = asm.initial(initial)
 
