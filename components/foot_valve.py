@@ -310,19 +310,12 @@ class FootValve(Component):
         g1 = x["p_primary"] - q.p_atm
         g2 = x["p_secondary"] - q.p_atm
         f1 = _primary_free(q, u["pedal"] * q.plunger_stroke, g1)
-        apply, release = g.branch == "apply", g.branch == "release"
-        zero = 0.0 * f1
-        h1 = zero if apply else -f1 / q.k1 if release else np.clip(-f1 / q.k1, 0.0, q.exhaust_lift)
-        y1_lin = (f1 - q.valve_preload) / (q.k1 + q.valve_rate)
-        y1_free = y1_lin if apply else zero if release else np.maximum(y1_lin, 0.0)
+        h1, y1_free = _seat_lifts(g.branch, f1, q.k1, q)
         y1 = y1_free if g.branch else np.minimum(y1_free, q.piston_gap)
         push = (q.k1 + q.valve_rate) * (y1_free - y1)
         f2 = (q.relay_area * g1 + push - q.secondary_area * g2 - q.secondary_preload
               - q.secondary_spring_rate * q.exhaust_lift)
-        h2 = (zero if apply else -f2 / q.secondary_spring_rate if release
-              else np.clip(-f2 / q.secondary_spring_rate, 0.0, q.exhaust_lift))
-        y2_lin = (f2 - q.valve_preload) / (q.secondary_spring_rate + q.valve_rate)
-        y2 = y2_lin if apply else zero if release else np.maximum(y2_lin, 0.0)
+        h2, y2 = _seat_lifts(g.branch, f2, q.secondary_spring_rate, q)
         cd = q.cd
         if g.branch:  # seat areas continue linearly through closure
             area = lambda lift, d: cd * np.pi * d * lift  # noqa: E731
@@ -427,6 +420,19 @@ class FootValve(Component):
             "balance_primary": (_primary_free(q, u["pedal"] * q.plunger_stroke, 0.0) - q.valve_preload) / q.primary_area,
             "T_primary": T["primary_delivery"], "T_secondary": T["secondary_delivery"],
         }
+
+
+def _seat_lifts(branch, f, k, q):
+    """Exhaust opening and inlet lift [m] of a section whose piston feels the
+    force imbalance ``f`` [N] at exhaust contact against a spring ``k`` [N/m]:
+    ``h = clip(-f/k, 0, x_e)``, ``y = max((f - F_v0)/(k + k_v), 0)``; on a
+    linearization branch the metering seat continues linearly and the other is shut."""
+    y_lin = (f - q.valve_preload) / (k + q.valve_rate)
+    if branch == "apply":
+        return 0.0 * f, y_lin
+    if branch == "release":
+        return -f / k, 0.0 * f
+    return np.clip(-f / k, 0.0, q.exhaust_lift), np.maximum(y_lin, 0.0)
 
 
 def _primary_free(q, s, g1):

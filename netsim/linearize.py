@@ -60,7 +60,7 @@ class OperatingPoint:
     ``op.worst`` names the state with the largest scaled rate.
     """
 
-    def __init__(self, network, x, u, converged=True, message=""):
+    def __init__(self, network, x, u, converged=True, message="", branch=None):
         self.network = network
         asm = network.assemble()
         self.x = np.array(x, dtype=float)
@@ -72,7 +72,7 @@ class OperatingPoint:
         self.worst = asm.state_names[int(np.argmax(scaled))] if scaled.size else None
         self.converged = bool(converged)
         self.message = message
-        self.branch = None  # the linearization branch it was solved on (operating_point(branch=...))
+        self.branch = branch  # the linearization branch it was solved on (operating_point(branch=...))
         self._values = {n: float(v) for n, v in zip(asm.state_names, self.x)}
         self._values.update({n: float(v) for n, v in zip(asm.input_names, self.u)})
         self._values.update({n: float(v) for n, v in outs.items()})
@@ -187,9 +187,8 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
     if branch is not None:
         _branch_components(network, branch)
     if not solve or asm.n_states == 0:
-        op = OperatingPoint(network, x0, u, converged=True, message="given, not solved" if not solve else "")
-        op.branch = branch
-        return op
+        return OperatingPoint(network, x0, u, converged=True, message="given, not solved" if not solve else "",
+                              branch=branch)
     with asm.branch(branch):
         # on a branch, only a short continuation first: far from the branch's edge its
         # smooth model is far from the truth (a valve at rest would "meter" backwards)
@@ -200,10 +199,8 @@ def operating_point(network, inputs=None, initial=None, t: float = 0.0, solve: b
         with asm.branch(branch):
             x, r, msg = _solve(network, asm, inputs, u, xf, tol, max_time)
     converged = r <= tol
-    op = OperatingPoint(network, x, u, converged=converged,
-                        message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")
-    op.branch = branch
-    return op
+    return OperatingPoint(network, x, u, converged=converged, branch=branch,
+                          message=str(msg) if converged else f"not converged (residual {r:.3g} 1/s): {msg}")
 
 
 def _branch_components(network, branch):
@@ -340,7 +337,7 @@ def linearize(network, inputs, outputs, at=None, rel_step: float = 1e-6, kink_to
     if at.network is not network:
         raise InputError("linearize: the operating point belongs to another network")
     if branch is _FROM_AT:
-        branch = getattr(at, "branch", None)
+        branch = at.branch
     frozen = _branch_components(network, branch) if branch is not None else {}
     x, u = at.x, at.u
     n, m = asm.n_states, len(inputs)
