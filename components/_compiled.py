@@ -42,9 +42,33 @@ import numpy as np
 from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
 from netsim.gas import CP_AIR, GAMMA, R_AIR
 
+from . import _compiled_flow as _cf
+from . import _compiled_valves as _cv
 from ._fast import chamber_acceleration_scalar
 
 ATMOSPHERE, SUPPLY, RESERVOIR, ORIFICE, MODULATOR, CHAMBER = range(6)
+# kinds 6-9 live in components._compiled_flow (lines, check and quick-release
+# valves, solenoid modulators), kinds 10-11 in components._compiled_valves
+# (relay and foot valves); FIRST_FLOW_KIND / FIRST_VALVE_KIND mark the ranges
+FIRST_FLOW_KIND = _cf.FIRST_KIND
+FIRST_VALVE_KIND = _cv.FIRST_KIND
+
+_KERNEL_METHODS = ("prepare", "node_state", "port_flows", "derivatives", "state_specs", "port_specs",
+                   "initial_state", "check", "_T", "cavities", "_extra_states")
+
+
+def same_kernels(cls, base):
+    """True if ``cls`` is ``base`` or a subclass that redefines none of the
+    methods its equations come from (e.g. a Reservoir subclass that only adds
+    tags): only then may it use ``base``'s compiled kernel."""
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        return False
+    for k in cls.__mro__:
+        if k is base:
+            return True
+        if any(m in k.__dict__ for m in _KERNEL_METHODS) or "compiled" in k.__dict__:
+            return False
+    return False
 _MODES = {"isothermal": 0.0, "isentropic": 1.0, "adiabatic": 2.0}
 
 
@@ -83,6 +107,12 @@ def _temperature(mode, p, m, V, p0, T0):
 # port_flows' outputs: its flow ports only); D (n_states, n).
 @numba.njit(cache=True)
 def _node(kind, X, U, Q, P, T):
+    if kind >= FIRST_VALVE_KIND:
+        _cv.node(kind, X, U, Q, P, T)
+        return
+    if kind >= FIRST_FLOW_KIND:
+        _cf.node(kind, X, U, Q, P, T)
+        return
     n = P.shape[1]
     for i in range(n):
         if kind == ATMOSPHERE:
@@ -107,6 +137,12 @@ def _node(kind, X, U, Q, P, T):
 
 @numba.njit(cache=True)
 def _flows(kind, X, U, Q, P, T, M, H):
+    if kind >= FIRST_VALVE_KIND:
+        _cv.flows(kind, X, U, Q, P, T, M, H)
+        return
+    if kind >= FIRST_FLOW_KIND:
+        _cf.flows(kind, X, U, Q, P, T, M, H)
+        return
     n = P.shape[1]
     for i in range(n):
         if kind == ORIFICE:
@@ -126,6 +162,12 @@ def _flows(kind, X, U, Q, P, T, M, H):
 
 @numba.njit(cache=True)
 def _derivatives(kind, X, U, Q, P, T, M, H, D):
+    if kind >= FIRST_VALVE_KIND:
+        _cv.derivatives(kind, X, U, Q, P, T, M, H, D)
+        return
+    if kind >= FIRST_FLOW_KIND:
+        _cf.derivatives(kind, X, U, Q, P, T, M, H, D)
+        return
     n = X.shape[1]
     for i in range(n):
         if kind == RESERVOIR:

@@ -73,10 +73,10 @@ class Reservoir(Component):
     @classmethod
     def compiled(cls, g):
         """The compiled whole-network kernel of this exact class (:mod:`components._compiled`), or None."""
-        if g.cls is not Reservoir:
-            return None
         from . import _compiled
 
+        if not _compiled.same_kernels(g.cls, Reservoir):
+            return None
         return _compiled.reservoir(g)
 
     @classmethod

@@ -228,7 +228,8 @@ def test_compiled_rhs_matches_numpy_kernels(net):
 def test_compiled_rhs_only_for_compiled_types():
     """A network with any group outside the compiled set (a line, a valve, a
     Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
-    compiled kernel of their parent (their equations may differ)."""
+    compiled kernel of their parent when they redefine an equation; a
+    subclass that only adds tags (layouts.trailer.TestReservoir) keeps it."""
     import netsim
     from components import Atmosphere, Orifice, Reservoir
 
@@ -246,7 +247,9 @@ def test_compiled_rhs_only_for_compiled_types():
     assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
 
     class MyReservoir(Reservoir):
-        pass
+        @classmethod
+        def derivatives(cls, g, x, u, P, T, m, H):  # different equations
+            return {"p": 0.0 * x["p"]}
 
     net = netsim.Network("sub")
     net.add(MyReservoir("tank", volume=1e-3, pressure=5e5))
@@ -255,6 +258,10 @@ def test_compiled_rhs_only_for_compiled_types():
     net.connect("tank.port", "o.a")
     net.connect("o.b", "atm.port")
     assert net.assemble()._compiled_rhs() is None
+    from layouts.trailer import TestReservoir
+    from components._compiled import same_kernels
+
+    assert same_kernels(TestReservoir, Reservoir) and not same_kernels(MyReservoir, Reservoir)
 
 
 @pytest.mark.parametrize("layout", [bobtail, trailer])
