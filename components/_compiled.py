@@ -344,56 +344,118 @@ def chamber(g):
 JAC_REUSE = 6
 """Accepted steps a finite-difference Jacobian is used for (1: a fresh one every step)."""
 
+H_KEEP = 1.25
+"""An accepted step proposing to grow h by less than this factor keeps h, so
+that the factorized iteration matrix can be reused (with an unchanged Jacobian)."""
+
+_SQRT_EPS = 1.4901161193847656e-08
+
+
 @numba.njit(cache=True)
-def _lu(A, piv):
-    """In-place LU factorization with partial pivoting (small dense systems)."""
+def colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
+                     gather, flow_nodes, n_nodes):
+    """Finite-difference Jacobian on the sparsity pattern ``(indptr,
+    indices)`` (CSC): one rhs call per column color, steps ``sqrt(eps)
+    max(|y_j|, scale_j)`` (as :class:`netsim.solver._ColoredJacobian`);
+    writes the nonzeros into ``vals`` (CSC order)."""
+    for c in range(color_ptr.size - 1):
+        yj[:] = y
+        for k in range(color_ptr[c], color_ptr[c + 1]):
+            j = color_cols[k]
+            yj[j] = y[j] + _SQRT_EPS * max(abs(y[j]), scale[j])
+        rhs(yj, u, Fj, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        for k in range(color_ptr[c], color_ptr[c + 1]):
+            j = color_cols[k]
+            dj = yj[j] - y[j]
+            for z in range(indptr[j], indptr[j + 1]):
+                r = indices[z]
+                vals[z] = (Fj[r] - F0[r]) / dj
+
+
+@numba.njit(cache=True)
+def _band_lu(A, piv, kl, ku):
+    """In-place LU factorization with partial pivoting of a band matrix held
+    in dense storage ``A`` (lower bandwidth ``kl``, upper ``ku``; the fill of
+    the pivoting stays within ``kl + ku`` above the diagonal), LAPACK
+    ``gbtrf``'s algorithm: the row interchanges are not applied to the
+    columns of L already computed (:func:`_band_solve` applies them in turn).
+    Returns False on a zero pivot."""
     n = A.shape[0]
     for k in range(n):
+        lo = min(n, k + kl + 1)
+        hi = min(n, k + kl + ku + 1)
         p = k
         big = abs(A[k, k])
-        for i in range(k + 1, n):
+        for i in range(k + 1, lo):
             if abs(A[i, k]) > big:
                 big = abs(A[i, k])
                 p = i
         piv[k] = p
         if p != k:
-            for j in range(n):
+            for j in range(k, hi):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
         if A[k, k] == 0.0:
             return False
-        for i in range(k + 1, n):
-            A[i, k] /= A[k, k]
-            for j in range(k + 1, n):
-                A[i, j] -= A[i, k] * A[k, j]
+        inv = 1.0 / A[k, k]
+        for i in range(k + 1, lo):
+            a = A[i, k] * inv
+            A[i, k] = a
+            if a != 0.0:
+                for j in range(k + 1, hi):
+                    A[i, j] -= a * A[k, j]
     return True
 
 
 @numba.njit(cache=True)
-def _lu_solve(A, piv, b):
+def _band_solve(A, piv, kl, ku, b):
+    """Solve with the factors of :func:`_band_lu` (``b`` overwritten)."""
     n = A.shape[0]
     for k in range(n):
         p = piv[k]
         if p != k:
             b[k], b[p] = b[p], b[k]
-    for i in range(n):
-        for j in range(i):
-            b[i] -= A[i, j] * b[j]
+        bk = b[k]
+        if bk != 0.0:
+            for i in range(k + 1, min(n, k + kl + 1)):
+                b[i] -= A[i, k] * bk
     for i in range(n - 1, -1, -1):
-        for j in range(i + 1, n):
-            b[i] -= A[i, j] * b[j]
-        b[i] /= A[i, i]
+        s = b[i]
+        for j in range(i + 1, min(n, i + kl + ku + 1)):
+            s -= A[i, j] * b[j]
+        b[i] = s / A[i, i]
+
+
+@numba.njit(cache=True)
+def _solve_perm(A, piv, kl, ku, perm, rhs_vec, out, work):
+    """``out = W^-1 rhs_vec`` with W factorized in the permuted order ``perm``."""
+    n = perm.size
+    for a in range(n):
+        work[a] = rhs_vec[perm[a]]
+    _band_solve(A, piv, kl, ku, work)
+    for a in range(n):
+        out[perm[a]] = work[a]
 
 
 @numba.njit(cache=True)
 def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes,
-                 n_nodes, max_steps, jac_reuse):
+                 n_nodes, max_steps, jac_reuse, indptr, indices, color_ptr, color_cols, perm, kl, ku, h_keep):
     """One segment of the stiff Rosenbrock 2(3) method of Shampine and Reichelt
     (MATLAB's ``ode23s``; SIAM J. Sci. Comput. 18, 1997), L-stable, on the
-    compiled right-hand side :func:`rhs` with a finite-difference Jacobian at
-    every step (steps ``sqrt(eps) max(|y_j|, scale_j)``, as the colored
-    Jacobian), error control in the weighted RMS norm with weights
-    ``atol + rtol max(|y|, |y_new|)`` (as CVODE's), steps ending exactly on each
-    output time.
+    compiled right-hand side :func:`rhs`.
+
+    - Jacobian: finite differences on the sparsity pattern, one rhs call per
+      column color (:func:`colored_jacobian`), reused for ``jac_reuse``
+      accepted steps and refreshed after a rejection with an old one.
+    - Linear algebra: the iteration matrix ``W = I - h d J`` in the reverse
+      Cuthill-McKee order ``perm``, factorized as a band matrix (``kl``,
+      ``ku``; :func:`_band_lu`); it is refactorized only when h or J changed:
+      an accepted step whose controller would grow h by less than ``h_keep``
+      keeps h.
+    - Error control in the weighted RMS norm with weights
+      ``atol + rtol max(|y|, |y_new|)`` (as CVODE's).
+    - Output: the method's continuous extension (Shampine and Reichelt,
+      eq. for ``ode23s``' interpolant) at the times ``t_out`` inside a step;
+      the last one, the segment end, is hit exactly.
 
     Returns ``(y_out (n_out, n), status, n_rhs, n_jac, h_last, n_done)``:
     status 0 ok, -1 too many steps, -2 step size underflow (also what a
@@ -416,9 +478,13 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     k3 = np.empty(n)
     yn = np.empty(n)
     yj = np.empty(n)
-    J = np.empty((n, n))
-    W = np.empty((n, n))
+    work = np.empty(n)
+    vals = np.zeros(indices.size)
+    W = np.zeros((n, n))
     piv = np.empty(n, dtype=np.int64)
+    inv = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inv[perm[a]] = a
     nf = 0
     nj = 0
     rhs(y, u, F0, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
@@ -426,53 +492,57 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     h = h0
     steps = 0
     io = 0
+    t_end = t_out[n_out - 1] if n_out else t0
     while io < n_out and t_out[io] <= t:  # outputs at the segment start
         Y[io] = y
         io += 1
     new_jac = True
     jac_age = 0
+    h_lu = -1.0  # step size of the factorized W (-1: none)
+    c1 = 1.0 / (1.0 - 2.0 * d)
     while io < n_out:
         if steps >= max_steps:
             return Y, -1, nf, nj, h, io
         if new_jac:
-            for j in range(n):
-                dj = 1.4901161193847656e-08 * max(abs(y[j]), scale[j])
-                yj[:] = y
-                yj[j] = y[j] + dj
-                dj = yj[j] - y[j]
-                rhs(yj, u, Fj, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
-                nf += 1
-                for i in range(n):
-                    J[i, j] = (Fj[i] - F0[i]) / dj
+            colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
+                             port_is_flow, q, gather, flow_nodes, n_nodes)
+            nf += color_ptr.size - 1
             nj += 1
-        h = min(h, max_step, t_out[io] - t)
+            h_lu = -1.0
+            new_jac = False
+        h = min(h, max_step, t_end - t)
         if h < 1e-14 * max(1.0, abs(t)):
             return Y, -2, nf, nj, h, io
-        for i in range(n):
+        if h != h_lu:
+            W[:, :] = 0.0
+            for a in range(n):
+                W[a, a] = 1.0
+            hd = h * d
             for j in range(n):
-                W[i, j] = -h * d * J[i, j]
-            W[i, i] += 1.0
-        if not _lu(W, piv):
-            h *= 0.25
-            new_jac = False
-            steps += 1
-            continue
-        k1[:] = F0
-        _lu_solve(W, piv, k1)
+                cj = inv[j]
+                for z in range(indptr[j], indptr[j + 1]):
+                    W[inv[indices[z]], cj] -= hd * vals[z]
+            if not _band_lu(W, piv, kl, ku):
+                h *= 0.25
+                h_lu = -1.0
+                steps += 1
+                continue
+            h_lu = h
+        _solve_perm(W, piv, kl, ku, perm, F0, k1, work)
         for i in range(n):
             yn[i] = y[i] + 0.5 * h * k1[i]
         rhs(yn, u, F1, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
         for i in range(n):
-            k2[i] = F1[i] - k1[i]
-        _lu_solve(W, piv, k2)
+            yj[i] = F1[i] - k1[i]
+        _solve_perm(W, piv, kl, ku, perm, yj, k2, work)
         for i in range(n):
             k2[i] += k1[i]
             yn[i] = y[i] + h * k2[i]
         rhs(yn, u, F2, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
         nf += 2
         for i in range(n):
-            k3[i] = F2[i] - e32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i])
-        _lu_solve(W, piv, k3)
+            yj[i] = F2[i] - e32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i])
+        _solve_perm(W, piv, kl, ku, perm, yj, k3, work)
         err = 0.0
         finite = True
         for i in range(n):
@@ -484,18 +554,27 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
         err = math.sqrt(err / n) if finite else math.inf
         steps += 1
         if err <= 1.0:
-            t = t + h
-            if abs(t - t_out[io]) <= 1e-12 * max(1.0, abs(t)):
-                t = t_out[io]
+            t_new = t + h
+            if abs(t_new - t_end) <= 1e-12 * max(1.0, abs(t_end)):
+                t_new = t_end
+            while io < n_out and t_out[io] <= t_new:
+                if t_out[io] == t_new:
+                    Y[io] = yn
+                else:  # continuous extension of ode23s
+                    s = (t_out[io] - t) / h
+                    a1 = s * (1.0 - s) * c1
+                    a2 = s * (s - 2.0 * d) * c1
+                    for i in range(n):
+                        Y[io, i] = y[i] + h * (a1 * k1[i] + a2 * k2[i])
+                io += 1
+            t = t_new
             y[:] = yn
             F0[:] = F2
-            while io < n_out and t_out[io] <= t:
-                Y[io] = y
-                io += 1
             fac = 5.0 if err == 0.0 else min(5.0, 0.9 * err ** (-1.0 / 3.0))
-            h = h * max(fac, 0.2)
             jac_age += 1
             new_jac = jac_age >= jac_reuse
+            if new_jac or fac < 1.0 or fac >= h_keep:
+                h = h * max(fac, 0.2)
         else:
             if not finite:
                 h *= 0.25
@@ -507,21 +586,53 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     return Y, 0, nf, nj, h, io
 
 
-def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
+def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
     """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
     one segment of :func:`rosenbrock23` on the given layout, without any Python
-    per step."""
+    per step. ``structure`` is :func:`netsim.solver.jacobian_structure`'s
+    ``(indptr, indices, color_ptr, color_cols, perm, bandwidth)``."""
     tab = np.ascontiguousarray(tab, dtype=np.int64)
     port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
     q = np.ascontiguousarray(q, dtype=np.float64)
     gather = np.ascontiguousarray(gather, dtype=np.int64)
     flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    indptr, indices, color_ptr, color_cols, perm, bw = structure
+    kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
     def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000, jac_reuse=JAC_REUSE):
         c = np.ascontiguousarray
         return rosenbrock23(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
                             float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step),
                             float(h0), tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps),
-                            int(jac_reuse))
+                            int(jac_reuse), indptr, indices, color_ptr, color_cols, perm, kl, ku, H_KEEP)
 
     return integrate
+
+
+def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
+    """``jac(x, f0, u) -> J`` (dense ``(n, n)``): the colored finite-difference
+    Jacobian of :func:`colored_jacobian` on the given layout (the same steps
+    and columns as :class:`netsim.solver._ColoredJacobian`'s batched numpy
+    evaluation, one compiled rhs call per color)."""
+    tab = np.ascontiguousarray(tab, dtype=np.int64)
+    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    gather = np.ascontiguousarray(gather, dtype=np.int64)
+    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    indptr, indices, color_ptr, color_cols, _, _ = structure
+    n = int(n_states)
+    cols = np.repeat(np.arange(n), np.diff(indptr))
+    vals = np.zeros(indices.size)
+    yj = np.empty(n)
+    Fj = np.empty(n)
+
+    def jac(x, f0, u, scale):
+        c = np.ascontiguousarray
+        colored_jacobian(c(x, dtype=np.float64), c(u, dtype=np.float64), c(f0, dtype=np.float64),
+                         c(scale, dtype=np.float64), indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
+                         port_is_flow, q, gather, flow_nodes, int(n_nodes))
+        J = np.zeros((n, n))
+        J[indices, cols] = vals
+        return J
+
+    return jac

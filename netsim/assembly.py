@@ -530,7 +530,30 @@ class Assembly:
             return None
         backend, layout = self._compiled_layout
         make = getattr(backend, "make_integrator", None)
-        return None if make is None else make(*layout)
+        if make is None:
+            return None
+        from .solver import jacobian_structure
+
+        return make(*layout, structure=jacobian_structure(self))
+
+    def compiled_jacobian(self):
+        """``jac(x, f0, u, scale) -> J``: the colored finite-difference Jacobian
+        evaluated by the compiled backend's rhs, one call per column color
+        (``make_jacobian`` of :mod:`components._compiled`), or None without a
+        compiled rhs. Used by the CVODE path's Jacobian."""
+        if not self.compiled:
+            return None
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        if self._crhs is None:
+            return None
+        backend, layout = self._compiled_layout
+        make = getattr(backend, "make_jacobian", None)
+        if make is None:
+            return None
+        from .solver import jacobian_structure
+
+        return make(*layout, structure=jacobian_structure(self))
 
     def _evaluate1(self, x, u):
         """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`

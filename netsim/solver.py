@@ -165,6 +165,49 @@ def _band_order(asm):
     return perm, bw
 
 
+def color_columns(S):
+    """Greedy column coloring of a sparsity pattern ``S`` (scipy sparse): no
+    two columns of one color share a row, so one perturbed evaluation per
+    color gives all of their finite differences. Returns ``(color, n_colors)``."""
+    S = S.tocsc()
+    n = S.shape[1]
+    color = np.full(n, -1, dtype=np.intp)
+    used_rows: list[np.ndarray] = []
+    for j in range(n):
+        rows = S.indices[S.indptr[j]:S.indptr[j + 1]]
+        for c, mask in enumerate(used_rows):
+            if not mask[rows].any():
+                color[j] = c
+                mask[rows] = True
+                break
+        else:
+            mask = np.zeros(S.shape[0], dtype=bool)
+            mask[rows] = True
+            used_rows.append(mask)
+            color[j] = len(used_rows) - 1
+    return color, len(used_rows)
+
+
+def jacobian_structure(asm):
+    """What a compiled integrator needs of the Jacobian's structure:
+    ``(indptr, indices)`` of the sparsity pattern (CSC, diagonal included),
+    the column coloring ``(color_ptr, color_cols)`` (columns of color c are
+    ``color_cols[color_ptr[c]:color_ptr[c+1]]``), the reverse Cuthill-McKee
+    order ``perm`` and its bandwidth."""
+    import scipy.sparse as sp
+
+    n = asm.n_states
+    S = (asm.jac_sparsity.tocsc() + sp.identity(n, format="csc", dtype=bool)).tocsc()
+    S.sort_indices()
+    color, k = color_columns(S)
+    order = np.argsort(color, kind="stable")
+    color_ptr = np.searchsorted(color[order], np.arange(k + 1))
+    perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
+    i64 = np.int64
+    return (S.indptr.astype(i64), S.indices.astype(i64), color_ptr.astype(i64), order.astype(i64),
+            np.asarray(perm, dtype=i64), int(bw))
+
+
 class _ColoredJacobian:
     """Finite-difference Jacobian from the sparsity pattern: the columns are
     grouped so that no two in a group share a row (greedy coloring), and all
@@ -175,28 +218,17 @@ class _ColoredJacobian:
         S = asm.jac_sparsity.tocsc()
         n = S.shape[0]
         self.asm = asm
-        color = np.full(n, -1, dtype=np.intp)
-        used_rows: list[np.ndarray] = []
-        for j in range(n):
-            rows = S.indices[S.indptr[j]:S.indptr[j + 1]]
-            for c, mask in enumerate(used_rows):
-                if not mask[rows].any():
-                    color[j] = c
-                    mask[rows] = True
-                    break
-            else:
-                mask = np.zeros(n, dtype=bool)
-                mask[rows] = True
-                used_rows.append(mask)
-                color[j] = len(used_rows) - 1
-        self.n_colors = len(used_rows)
-        self.color = color
+        self.color, self.n_colors = color_columns(S)
+        self.compiled = asm.compiled_jacobian()  # same differences, one compiled rhs call per color
         coo = S.tocoo()
         self.rows, self.cols = coo.row.astype(np.intp), coo.col.astype(np.intp)
         self.n = n
 
     def __call__(self, x, f0, u):
         asm, n, k = self.asm, self.n, self.n_colors
+        if self.compiled is not None and asm.compiled:
+            asm.nfev += k
+            return self.compiled(x, f0, u, asm.state_scale)
         h = 1.4901161193847656e-08 * np.maximum(np.abs(x), asm.state_scale)
         X = np.repeat(x[None, :], k, axis=0)
         X[self.color, np.arange(n)] += h

@@ -30,8 +30,14 @@ def test_adiabatic_choked_blowdown_closed_form():
         P(t) = P0 (1 + n K t)^(-1/n),  K = gamma Cd a f_c sqrt(2 R T0) / V,
         n = (gamma - 1) / (2 gamma).
 
-    At rtol = atol = 1e-8 the Rosenbrock run matches it to 1e-6 relative over
-    the choked part (the CVODE test asks 1e-5 at 1e-10)."""
+    At rtol = atol = 1e-8 the Rosenbrock run takes about 170 steps (steps no
+    longer end on the 1 ms output times: the outputs come from the method's
+    continuous extension). Its local error per step is held below rtol, and a
+    choked blowdown neither damps nor amplifies a pressure error much, so the
+    global error is bounded by about (steps) x rtol = 1.7e-6: asked 3e-6 over
+    the choked part. With steps of at most 1 ms (1500 steps of 10x smaller
+    local error, h^3) it must be well below that, 2e-7 (the CVODE test asks
+    1e-5 at 1e-10)."""
     V, A, CD, P0, T0 = 5e-3, 20e-6, 0.8, 951e3, 298.0
     net = netsim.Network("blowdown")
     net.add(Reservoir("tank", volume=V, pressure=P0, temperature=T0, thermal="adiabatic"))
@@ -46,7 +52,10 @@ def test_adiabatic_choked_blowdown_closed_form():
     assert ok.sum() > 1000
     p_cf = P0 * (1.0 + n * K * res.time) ** (-1.0 / n)
     err = float(np.max(np.abs(res["tank.p"][ok] / p_cf[ok] - 1.0)))
-    assert err < 1e-6, err
+    assert err < 3e-6, err
+    fine = net.simulate(t_end=1.5, output_step=1e-3, rtol=1e-8, atol=1e-8, method="Rosenbrock23", max_step=1e-3)
+    err_fine = float(np.max(np.abs(fine["tank.p"][ok] / p_cf[ok] - 1.0)))
+    assert err_fine < 2e-7 and fine.stats["rhs_calls"] > 3 * res.stats["rhs_calls"], (err_fine, fine.stats)
 
 
 @pytest.mark.parametrize("scenario", sorted(seed_rig.SCENARIOS))
@@ -113,3 +122,55 @@ def test_rosenbrock_failure_is_reported():
                                        asm.state_scale, np.inf, 1e-6, max_steps=5)
     assert status == -1 and 0 < done < t_out.size and np.all(np.isfinite(Y[:done]))
     assert cc.JAC_REUSE >= 1
+
+
+def test_band_lu_solves_like_dense():
+    """The compiled band LU with partial pivoting (LAPACK gbtrf's algorithm)
+    solves random band systems (n = 40, kl = ku = 5, pivoting forced by a
+    weak diagonal) to the accuracy of numpy's dense solver: residual
+    ||A x - b|| / (||A|| ||x||) below 1e-13."""
+    import components._compiled as cc
+
+    rng = np.random.default_rng(7)
+    n, bw = 40, 5
+    for _ in range(5):
+        A = rng.standard_normal((n, n)) * (np.abs(np.subtract.outer(np.arange(n), np.arange(n))) <= bw)
+        A[np.arange(n), np.arange(n)] *= 1e-3  # small pivots: rows must be interchanged
+        b = rng.standard_normal(n)
+        W = A.copy()
+        piv = np.empty(n, dtype=np.int64)
+        assert cc._band_lu(W, piv, bw, bw)
+        assert np.any(piv != np.arange(n))
+        x = b.copy()
+        cc._band_solve(W, piv, bw, bw, x)
+        res = np.linalg.norm(A @ x - b) / (np.linalg.norm(A) * np.linalg.norm(x))
+        assert res < 1e-13, res
+        np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-8, atol=1e-10)
+
+
+def test_compiled_colored_jacobian_matches_numpy():
+    """The CVODE path's Jacobian by the compiled rhs (one call per column
+    color, components._compiled.colored_jacobian) equals the batched numpy
+    kernels' colored Jacobian (same steps, same columns) at a mid-apply state
+    of the seed rig, to 1e-6 of each column's scale (the two differ only by
+    the rounding of the rhs, amplified by 1/sqrt(eps) in the difference)."""
+    from netsim.solver import _ColoredJacobian
+
+    net = seed_rig.build()
+    res = net.simulate(t_end=0.08, inputs=seed_rig.SCENARIOS["full-apply"]["inputs"])
+    asm = net.assemble()
+    x = res.states[-1]
+    u = asm.u0.copy()
+    u[asm.input_names.index("mod.command")] = 1.0
+    f0 = asm.evaluate(x, u)
+    cj = _ColoredJacobian(asm)
+    assert cj.compiled is not None
+    J = cj(x, f0, u)
+    asm.compiled = False
+    try:
+        Jref = cj(x, f0, u)
+    finally:
+        asm.compiled = True
+    assert np.count_nonzero(Jref) > asm.n_states
+    tol = 1e-6 * np.max(np.abs(Jref), axis=0) + 1e-300
+    assert np.all(np.abs(J - Jref) <= tol[None, :]), np.max(np.abs(J - Jref) / tol[None, :])
