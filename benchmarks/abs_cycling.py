@@ -39,19 +39,21 @@ def abs_schedule(t_end: float, step: float) -> Schedule:
     return Schedule([(i * step, (1.0, 0.0, -1.0)[i % 3]) for i in range(k)])
 
 
-def integrator_floor_us(n_states: int, repeat: int) -> float:
+def integrator_floor_us(n_states: int, repeat: int, bandwidth: int | None = None) -> float:
     """Wall time per right-hand-side call [us] of the same CVODE (scikit-sundae,
-    dense, rtol 1e-6) on a trivial right-hand side of the same size
-    (dy/dt = -y, one numpy operation): the per-call cost of the integrator and
-    its Python callback that no right-hand side can go below."""
+    dense, or banded with ``bandwidth``) on a trivial right-hand side of the
+    same size (dy/dt = -y, one numpy operation): the per-call cost of the
+    integrator and its Python callback that no right-hand side can go below."""
     import sksundae
+
+    lin = dict(linsolver="dense") if bandwidth is None else dict(linsolver="band", lband=bandwidth, uband=bandwidth)
 
     def f(t, y, yp):
         np.negative(y, out=yp)
 
     best = []
     for _ in range(repeat):
-        solver = sksundae.cvode.CVODE(f, rtol=1e-10, atol=1e-12, linsolver="dense", max_num_steps=10**6)
+        solver = sksundae.cvode.CVODE(f, rtol=1e-10, atol=1e-12, max_num_steps=10**6, **lin)
         t = time.perf_counter()
         sol = solver.solve(np.array([0.0, 200.0]), np.ones(n_states))
         best.append((time.perf_counter() - t) / sol.nfev * 1e6)

@@ -276,6 +276,44 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
         _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, _mat(dx, tab[gi, _SO], ns, n))
 
 
+@numba.njit(cache=True)
+def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
+    """:func:`rhs` on states held in the order ``perm`` (an integrator's
+    banded ordering): ``x = y[inv]``, ``yp = dx[perm]``, without temporaries.
+    Returns False if a derivative is not finite."""
+    n = y.size
+    for i in range(n):
+        x[i] = y[inv[i]]
+    rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    s = 0.0
+    for a in range(n):
+        v = dx[perm[a]]
+        yp[a] = v
+        s += v
+    return math.isfinite(s)
+
+
+def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, perm):
+    """``f(y, u, yp) -> finite`` calling :func:`rhs_permuted` on the given
+    layout and state order (the CVODE path's callback, ``netsim.solver``)."""
+    tab = np.ascontiguousarray(tab, dtype=np.int64)
+    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    gather = np.ascontiguousarray(gather, dtype=np.int64)
+    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    perm = np.ascontiguousarray(perm, dtype=np.int64)
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(perm.size)
+    x = np.empty(int(n_states))
+    dx = np.empty(int(n_states))
+    n_nodes = int(n_nodes)
+
+    def f(y, u, yp):
+        return rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+
+    return f
+
+
 def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
     """``f(x, u) -> dx`` calling :func:`rhs` on the given layout."""
     tab = np.ascontiguousarray(tab, dtype=np.int64)

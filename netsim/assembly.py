@@ -536,6 +536,20 @@ class Assembly:
 
         return make(*layout, structure=jacobian_structure(self))
 
+    def compiled_rhs_permuted(self, perm):
+        """``f(y, u, yp) -> finite``: the compiled whole-network rhs on states
+        in the order ``perm`` (``make_rhs_permuted`` of the backend), writing
+        ``yp``; None without a compiled rhs. Used by the CVODE path's callback."""
+        if not self.compiled:
+            return None
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        if self._crhs is None:
+            return None
+        backend, layout = self._compiled_layout
+        make = getattr(backend, "make_rhs_permuted", None)
+        return None if make is None else make(*layout, perm=perm)
+
     def compiled_jacobian(self):
         """``jac(x, f0, u, scale) -> J``: the colored finite-difference Jacobian
         evaluated by the compiled backend's rhs, one call per column color

@@ -135,6 +135,7 @@ def _segment_fun(asm, u, var_idx, checked, where):
         def fun(t, y, u=u):
             return _checked_rhs(asm, t, y, u, where)
     fun.inputs = inputs_at
+    fun.where = where
     return fun
 
 
@@ -294,8 +295,16 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             S = asm.jac_sparsity.tocsr()[perm][:, perm]
             opts.update(linsolver="sparse", sparsity=S)
         box = {}
+        fast = asm.compiled_rhs_permuted(perm)
 
-        if np.array_equal(perm, np.arange(n)):  # no reordering: no copies
+        if fast is not None:  # one compiled call per rhs: reorder, evaluate, check
+            def rhsfn(t, y, yp):
+                fun = box["fun"]
+                asm.nfev += 1
+                fun.where[0] = t
+                if not fast(y, fun.inputs(t), yp):
+                    yp[:] = fun(t, y[inv])[perm]  # the checked path: raises with its diagnosis
+        elif np.array_equal(perm, np.arange(n)):  # no reordering: no copies
             def rhsfn(t, y, yp):
                 yp[:] = box["fun"](t, y)
         else:

@@ -174,3 +174,34 @@ def test_compiled_colored_jacobian_matches_numpy():
     assert np.count_nonzero(Jref) > asm.n_states
     tol = 1e-6 * np.max(np.abs(Jref), axis=0) + 1e-300
     assert np.all(np.abs(J - Jref) <= tol[None, :]), np.max(np.abs(J - Jref) / tol[None, :])
+
+
+def test_cvode_callback_compiled_rhs_permuted():
+    """The CVODE path's callback on a compiled network (one compiled call:
+    reorder to the band order, evaluate, check) gives exactly the checked
+    rhs's derivatives in that order, reports a non-finite derivative (so the
+    solver falls back to the checked rhs, which raises with its diagnosis),
+    and a run with it still matches the numpy kernels' run."""
+    from netsim.solver import _band_order
+
+    net = seed_rig.build()
+    asm = net.assemble()
+    perm, _ = _band_order(asm)
+    perm = perm[::-1].copy()  # any order: not the identity
+    f = asm.compiled_rhs_permuted(perm)
+    x = asm.x0 * 1.1
+    yp = np.empty(asm.n_states)
+    assert f(x[perm], asm.u0, yp)
+    np.testing.assert_array_equal(yp, asm.rhs(0.0, x, asm.u0)[perm])
+    bad = x.copy()
+    bad[0] = np.nan
+    assert not f(bad[perm], asm.u0, yp)
+    sc = seed_rig.SCENARIOS["full-apply"]
+    fast = net.simulate(t_end=0.3, inputs=sc["inputs"])
+    asm.compiled = False
+    try:
+        assert asm.compiled_rhs_permuted(perm) is None
+        ref = net.simulate(t_end=0.3, inputs=sc["inputs"])
+    finally:
+        asm.compiled = True
+    np.testing.assert_allclose(fast["chamber.p"], ref["chamber.p"], rtol=1e-9)
