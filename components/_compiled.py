@@ -674,3 +674,324 @@ def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, s
         return J
 
     return jac
+
+
+# ----------------------------------------------------------------- compiled NDF (variable-order BDF)
+NDF_MAX_ORDER = 5
+_NEWTON_MAXITER = 4
+
+
+@numba.njit(cache=True)
+def _ndf_R(order, factor):
+    """The matrix that changes the difference array for a step-size ratio ``factor``."""
+    M = np.zeros((order + 1, order + 1))
+    for j in range(order + 1):
+        M[0, j] = 1.0
+    for i in range(1, order + 1):
+        for j in range(1, order + 1):
+            M[i, j] = (i - 1 - factor * j) / i
+    for i in range(1, order + 1):
+        for j in range(order + 1):
+            M[i, j] *= M[i - 1, j]
+    return M
+
+
+@numba.njit(cache=True)
+def _ndf_change_D(D, order, factor, tmp):
+    """``D[:order+1] = (R(factor) U)^T D[:order+1]`` (scipy's ``change_D``)."""
+    RU = _ndf_R(order, factor) @ _ndf_R(order, 1.0)
+    n = D.shape[1]
+    for i in range(order + 1):
+        for k in range(n):
+            s = 0.0
+            for j in range(order + 1):
+                s += RU[j, i] * D[j, k]
+            tmp[i, k] = s
+    for i in range(order + 1):
+        D[i, :] = tmp[i, :]
+
+
+@numba.njit(cache=True)
+def _wrms(v, w):
+    s = 0.0
+    for i in range(v.size):
+        s += (v[i] / w[i]) ** 2
+    return math.sqrt(s / v.size)
+
+
+@numba.njit(cache=True)
+def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, n_nodes,
+        max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku):
+    """One segment of the variable-order (1-5) numerical differentiation
+    formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
+    quasi-constant step size form of scipy's ``BDF`` (whose algorithm this
+    is, line for line: difference array, order and step selection,
+    simplified Newton with the convergence-rate test, error constants), on
+    the compiled right-hand side :func:`rhs`, without any Python per step:
+
+    - Jacobian: finite differences on the sparsity pattern, one rhs call per
+      column color (:func:`colored_jacobian`), kept until a Newton iteration
+      fails to converge with an old one (as scipy);
+    - iteration matrix ``I - h/alpha_k J`` in the reverse Cuthill-McKee order
+      ``perm``, factorized as a band matrix (:func:`_band_lu`), kept while h
+      and the order do not change;
+    - error control in the weighted RMS norm with weights ``atol + rtol |y|``;
+    - output at ``t_out`` from the interpolating polynomial of the step that
+      covers it; the segment end (the last output) is hit exactly.
+
+    Returns ``(y_out, status, n_rhs, n_jac, h_last, n_done)`` as
+    :func:`rosenbrock23`.
+
+    References: L. F. Shampine, M. W. Reichelt, "The MATLAB ODE suite",
+    SIAM J. Sci. Comput. 18 (1997) 1-22; scipy.integrate.BDF.
+    """
+    n = x0.size
+    n_out = t_out.size
+    Y = np.empty((n_out, n))
+    MO = NDF_MAX_ORDER
+    kappa = np.array([0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0])
+    gamma = np.zeros(MO + 2)
+    for k in range(1, MO + 2):
+        gamma[k] = gamma[k - 1] + 1.0 / k
+    alpha = np.empty(MO + 1)
+    econst = np.empty(MO + 2)
+    for k in range(MO + 1):
+        alpha[k] = (1.0 - kappa[k]) * gamma[k]
+        econst[k] = kappa[k] * gamma[k] + 1.0 / (k + 1)
+    econst[MO + 1] = 1.0 / (MO + 2)
+    newton_tol = max(10.0 * 2.220446049250313e-16 / rtol, min(0.03, math.sqrt(rtol)))
+    D = np.zeros((MO + 3, n))
+    tmp = np.empty((MO + 3, n))
+    f = np.empty(n)
+    f0j = np.empty(n)
+    Fj = np.empty(n)
+    yj = np.empty(n)
+    yp = np.empty(n)
+    y_new = np.empty(n)
+    dvec = np.empty(n)
+    psi = np.empty(n)
+    rvec = np.empty(n)
+    dy = np.empty(n)
+    w = np.empty(n)
+    work = np.empty(n)
+    vals = np.zeros(indices.size)
+    W = np.zeros((n, n))
+    piv = np.empty(n, dtype=np.int64)
+    inv = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inv[perm[a]] = a
+    nf = 0
+    nj = 0
+    t = t0
+    t_end = t_out[n_out - 1] if n_out else t0
+    io = 0
+    while io < n_out and t_out[io] <= t:
+        Y[io] = x0
+        io += 1
+    if io >= n_out:
+        return Y, 0, nf, nj, h0, io
+    rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    nf += 1
+    colored_jacobian(x0, u, f, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
+                     gather, flow_nodes, n_nodes)
+    nf += color_ptr.size - 1
+    nj += 1
+    h_abs = min(h0, max_step, t_end - t)
+    D[0, :] = x0
+    for i in range(n):
+        D[1, i] = f[i] * h_abs
+    order = 1
+    n_equal = 0
+    lu_ok = False
+    steps = 0
+    while io < n_out:
+        if steps >= max_steps:
+            return Y, -1, nf, nj, h_abs, io
+        min_step = 10.0 * abs(np.nextafter(t, math.inf) - t)
+        if h_abs > max_step:
+            _ndf_change_D(D, order, max_step / h_abs, tmp)
+            h_abs = max_step
+            n_equal = 0
+            lu_ok = False
+        elif h_abs < min_step:
+            _ndf_change_D(D, order, min_step / h_abs, tmp)
+            h_abs = min_step
+            n_equal = 0
+            lu_ok = False
+        current_jac = False
+        accepted = False
+        n_iter = 0
+        err_norm = 0.0
+        while not accepted:
+            steps += 1
+            if h_abs < min_step:
+                return Y, -2, nf, nj, h_abs, io
+            if steps > max_steps:
+                return Y, -1, nf, nj, h_abs, io
+            t_new = t + h_abs
+            if t_new > t_end or abs(t_new - t_end) <= 1e-12 * max(1.0, abs(t_end)):
+                t_new = t_end
+                _ndf_change_D(D, order, (t_new - t) / h_abs, tmp)
+                n_equal = 0
+                lu_ok = False
+            h = t_new - t
+            h_abs = h
+            for i in range(n):
+                s = 0.0
+                for j in range(order + 1):
+                    s += D[j, i]
+                yp[i] = s
+                w[i] = atol[i] + rtol * abs(s)
+                s = 0.0
+                for j in range(1, order + 1):
+                    s += D[j, i] * gamma[j]
+                psi[i] = s / alpha[order]
+            c = h / alpha[order]
+            converged = False
+            while not converged:
+                if not lu_ok:
+                    W[:, :] = 0.0
+                    for a in range(n):
+                        W[a, a] = 1.0
+                    for j in range(n):
+                        cj = inv[j]
+                        for z in range(indptr[j], indptr[j + 1]):
+                            W[inv[indices[z]], cj] -= c * vals[z]
+                    lu_ok = _band_lu(W, piv, kl, ku)
+                    if not lu_ok:
+                        break
+                # simplified Newton iteration (scipy's solve_bdf_system)
+                y_new[:] = yp
+                dvec[:] = 0.0
+                dy_old = -1.0
+                converged = False
+                k = 0
+                while k < _NEWTON_MAXITER:
+                    rhs(y_new, u, f, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+                    nf += 1
+                    finite = True
+                    for i in range(n):
+                        if not math.isfinite(f[i]):
+                            finite = False
+                            break
+                    if not finite:
+                        break
+                    for i in range(n):
+                        rvec[i] = c * f[i] - psi[i] - dvec[i]
+                    _solve_perm(W, piv, kl, ku, perm, rvec, dy, work)
+                    dy_norm = _wrms(dy, w)
+                    rate = -1.0 if dy_old < 0.0 else dy_norm / dy_old
+                    if rate >= 0.0 and (rate >= 1.0 or rate ** (_NEWTON_MAXITER - k) / (1.0 - rate) * dy_norm
+                                        > newton_tol):
+                        break
+                    for i in range(n):
+                        y_new[i] += dy[i]
+                        dvec[i] += dy[i]
+                    if dy_norm == 0.0 or (rate >= 0.0 and rate / (1.0 - rate) * dy_norm < newton_tol):
+                        converged = True
+                        break
+                    dy_old = dy_norm
+                    k += 1
+                n_iter = k + 1
+                if not converged:
+                    if current_jac:
+                        break
+                    rhs(yp, u, f0j, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+                    colored_jacobian(yp, u, f0j, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
+                                     port_is_flow, q, gather, flow_nodes, n_nodes)
+                    nf += color_ptr.size
+                    nj += 1
+                    lu_ok = False
+                    current_jac = True
+            if not converged:
+                _ndf_change_D(D, order, 0.5, tmp)
+                h_abs *= 0.5
+                n_equal = 0
+                lu_ok = False
+                continue
+            safety = 0.9 * (2 * _NEWTON_MAXITER + 1) / (2 * _NEWTON_MAXITER + n_iter)
+            for i in range(n):
+                w[i] = atol[i] + rtol * abs(y_new[i])
+                work[i] = econst[order] * dvec[i]
+            err_norm = _wrms(work, w)
+            if err_norm > 1.0:
+                factor = max(0.2, safety * err_norm ** (-1.0 / (order + 1)))
+                _ndf_change_D(D, order, factor, tmp)
+                h_abs *= factor
+                n_equal = 0
+            else:
+                accepted = True
+        n_equal += 1
+        t_prev = t
+        t = t_new
+        for i in range(n):
+            D[order + 2, i] = dvec[i] - D[order + 1, i]
+            D[order + 1, i] = dvec[i]
+        for j in range(order, -1, -1):
+            for i in range(n):
+                D[j, i] += D[j + 1, i]
+        # outputs inside (t_prev, t]: the step's interpolating polynomial
+        while io < n_out and t_out[io] <= t:
+            if t_out[io] == t:
+                Y[io] = D[0]
+            else:
+                for i in range(n):
+                    Y[io, i] = D[0, i]
+                p = 1.0
+                for j in range(order):
+                    p *= (t_out[io] - (t - h * j)) / (h * (1 + j))
+                    for i in range(n):
+                        Y[io, i] += D[j + 1, i] * p
+            io += 1
+        if t_prev >= t:
+            return Y, -2, nf, nj, h_abs, io
+        if n_equal < order + 1:
+            continue
+        em = math.inf
+        ep = math.inf
+        if order > 1:
+            for i in range(n):
+                work[i] = econst[order - 1] * D[order, i]
+            em = _wrms(work, w)
+        if order < MO:
+            for i in range(n):
+                work[i] = econst[order + 1] * D[order + 2, i]
+            ep = _wrms(work, w)
+        norms = np.array([em, err_norm, ep])
+        best = -1.0
+        delta = 0
+        for k in range(3):
+            e = norms[k]
+            fk = math.inf if e == 0.0 else e ** (-1.0 / (order + k))
+            if fk > best:
+                best = fk
+                delta = k - 1
+        order += delta
+        factor = min(10.0, safety * best)
+        _ndf_change_D(D, order, factor, tmp)
+        h_abs *= factor
+        n_equal = 0
+        lu_ok = False
+    return Y, 0, nf, nj, h_abs, io
+
+
+
+def make_ndf(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
+    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
+    one segment of :func:`ndf` on the given layout (as :func:`make_integrator`)."""
+    tab = np.ascontiguousarray(tab, dtype=np.int64)
+    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    gather = np.ascontiguousarray(gather, dtype=np.int64)
+    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    indptr, indices, color_ptr, color_cols, perm, bw = structure
+    kl = ku = max(0, min(int(bw), int(n_states) - 1))
+
+    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000):
+        c = np.ascontiguousarray
+        return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
+                   float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step), float(h0),
+                   tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps), indptr, indices,
+                   color_ptr, color_cols, perm, kl, ku)
+
+    return integrate

@@ -519,17 +519,19 @@ class Assembly:
         self._compiled_layout = (specs[0][0], layout)
         return specs[0][0].make_rhs(*layout)
 
-    def compiled_integrator(self):
-        """The compiled backend's segment integrator on this network
-        (``make_integrator`` of :mod:`components._compiled`: the whole segment
-        in compiled code), or None if the network has no compiled rhs or the
-        backend has no integrator. Used by ``simulate(method="Rosenbrock23")``."""
+    def compiled_integrator(self, method: str = "Rosenbrock23"):
+        """The compiled backend's segment integrator on this network (the
+        whole segment in compiled code: ``make_integrator`` of
+        :mod:`components._compiled` for ``"Rosenbrock23"``, ``make_ndf`` for
+        ``"NDF"``), or None if the network has no compiled rhs or the backend
+        has no such integrator. Used by ``simulate(method="Rosenbrock23")``
+        and ``simulate(method="NDF")``."""
         if self._crhs is False:
             self._crhs = self._compiled_rhs()
         if self._crhs is None:
             return None
         backend, layout = self._compiled_layout
-        make = getattr(backend, "make_integrator", None)
+        make = getattr(backend, {"Rosenbrock23": "make_integrator", "NDF": "make_ndf"}[method], None)
         if make is None:
             return None
         from .solver import jacobian_structure

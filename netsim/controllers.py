@@ -385,19 +385,20 @@ class _ScipyStepper:
         return np.asarray(self.dense(t), dtype=float)
 
 
-class _RosenbrockStepper:
-    """``method="Rosenbrock23"``: the compiled segment integrator
-    (:meth:`~netsim.assembly.Assembly.compiled_integrator`, whose steps end
-    exactly on the requested times) advanced sample by sample from the last
-    state, the step size carried over; a restart only takes the new inputs
-    and starts again from a small step."""
+class _CompiledStepper:
+    """``method="Rosenbrock23"`` or ``"NDF"``: the compiled segment integrator
+    (:meth:`~netsim.assembly.Assembly.compiled_integrator`, whose last output
+    time is hit exactly) advanced sample by sample from the last state, the
+    step size carried over; a restart only takes the new inputs and starts
+    again from a small step."""
 
-    def __init__(self, asm, rtol, atol_vec, max_step):
-        self.integ = asm.compiled_integrator()
+    def __init__(self, asm, method, rtol, atol_vec, max_step):
+        self.integ = asm.compiled_integrator(method)
         if self.integ is None:
             why = " (it has signal links, net.link)" if asm.links is not None else ""
-            raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
+            raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
                              f"(components._compiled) and no signal links; {asm.network.name!r} has not{why}")
+        self.method = method
         self.asm, self.rtol, self.atol, self.max_step = asm, rtol, atol_vec, max_step
 
     def restart(self, t, x, fun, t_bound):
@@ -414,7 +415,7 @@ class _RosenbrockStepper:
         asm.nfev += nf
         if status != 0 or done < 1 or not np.all(np.isfinite(Y[0])):
             why = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
-            raise SolverError(f"Rosenbrock23 failed between t = {self.t:.6g} s and {t:.6g} s: "
+            raise SolverError(f"{self.method} failed between t = {self.t:.6g} s and {t:.6g} s: "
                               f"{why.get(status, 'non-finite state')}")
         self.t, self.x = t, Y[0].copy()
         if h > 0 and math.isfinite(h):
@@ -427,7 +428,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
     (same parameters as :func:`netsim.solver.simulate`)."""
     from .results import Result
-    from .solver import _run_arguments, _segment_fun, _signals
+    from .solver import _COMPILED_METHODS, _run_arguments, _segment_fun, _signals
 
     t0, t1, dt, rtol, atol, max_step = _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step)
     if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Iterable):
@@ -500,11 +501,12 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
         for i, s in var_idx:
             u[i] = s(t)
 
-    if method == "Rosenbrock23" and var_idx:
-        raise InputError("method='Rosenbrock23' takes piecewise-constant inputs only (Constant, Step, Schedule, "
+    if method in _COMPILED_METHODS and var_idx:
+        raise InputError(f"method={method!r} takes piecewise-constant inputs only (Constant, Step, Schedule, "
                          f"Pulses), not {', '.join(asm.input_names[i] for i, _ in var_idx)}")
     stepper = (_CvodeStepper(asm, rtol, atol * asm.state_scale, max_step) if method == "CVODE"
-               else _RosenbrockStepper(asm, rtol, atol * asm.state_scale, max_step) if method == "Rosenbrock23"
+               else _CompiledStepper(asm, method, rtol, atol * asm.state_scale, max_step)
+               if method in _COMPILED_METHODS
                else _ScipyStepper(asm, method, rtol, atol * asm.state_scale, max_step))
 
     def read(b, t, x, u, cache):

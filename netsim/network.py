@@ -317,10 +317,16 @@ class Network:
             ``"CVODE"`` (default: SUNDIALS BDF through scikit-sundae, banded or
             sparse direct linear algebra), or scipy's ``"BDF"`` (sparse
             finite-difference Jacobian), ``"Radau"``, ``"LSODA"``, or
-            ``"Rosenbrock23"``: the whole segment in compiled code (stiff
-            Rosenbrock 2(3), as MATLAB's ode23s), for networks of compiled
-            components (``components._compiled``) with piecewise-constant
-            inputs; much faster for many short segments (ABS cycling).
+            ``"Rosenbrock23"`` or ``"NDF"``: the whole segment in compiled
+            code, for networks of compiled components
+            (``components._compiled``) with piecewise-constant inputs; much
+            faster than a Python-called integrator (no callback per step).
+            ``"Rosenbrock23"`` is the L-stable Rosenbrock 2(3) pair (MATLAB's
+            ode23s): cheapest for small networks with many short segments (ABS
+            cycling); ``"NDF"`` the variable-order (1-5) numerical
+            differentiation formulas (MATLAB's ode15s, scipy's BDF algorithm)
+            with a colored Jacobian and banded LU, both reused across steps:
+            fewest steps and cheapest for larger networks (a whole vehicle).
         initial : dict, array, OperatingPoint or Result, optional
             Initial state: an array in ``state_names`` order, a dict of
             ``{"component.state": value}`` overriding the components' own, an

@@ -24,7 +24,9 @@ from .signals import as_signal
 
 __all__ = ["simulate"]
 
-_METHODS = ("CVODE", "BDF", "Radau", "LSODA", "Rosenbrock23")
+_METHODS = ("CVODE", "BDF", "Radau", "LSODA", "Rosenbrock23", "NDF")
+_COMPILED_METHODS = ("Rosenbrock23", "NDF")
+"""Methods that integrate each segment in compiled code (components._compiled)."""
 
 
 def _positive(value, what, allow_zero=False):
@@ -243,15 +245,15 @@ class _ColoredJacobian:
         return J
 
 
-def _rosenbrock_integrator(asm, rtol, atol_vec, max_step):
-    """``method="Rosenbrock23"``: each segment integrated in compiled code
-    (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for networks with
-    a compiled right-hand side and piecewise-constant inputs."""
-    integ = asm.compiled_integrator()
+def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
+    """``method="Rosenbrock23"`` or ``"NDF"``: each segment integrated in
+    compiled code (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for
+    networks with a compiled right-hand side and piecewise-constant inputs."""
+    integ = asm.compiled_integrator(method)
     if integ is None:
         why = (" (it has signal links, net.link, which the compiled kernels do not evaluate)"
                if asm.links is not None else " has not")
-        raise InputError(f"method='Rosenbrock23' needs a network whose components all have compiled kernels "
+        raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
                          f"(components._compiled) and no signal links; {asm.network.name!r}{why}")
     messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
 
@@ -276,8 +278,8 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
     their finite-difference Jacobian.
     """
     n = asm.n_states
-    if method == "Rosenbrock23":
-        return _rosenbrock_integrator(asm, rtol, atol_vec, max_step)
+    if method in _COMPILED_METHODS:
+        return _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step)
     if method == "CVODE":
         try:
             import sksundae
@@ -400,8 +402,8 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     const_idx = [(asm.input_index[n], s) for n, s in sigs.items() if s.piecewise_constant]
     var_idx = [(asm.input_index[n], s) for n, s in sigs.items() if not s.piecewise_constant]
     checked = [i for i, _ in var_idx if asm.input_specs[i].values is not None or asm.input_specs[i].bounds is not None]
-    if method == "Rosenbrock23" and var_idx:
-        raise InputError("method='Rosenbrock23' takes piecewise-constant inputs only (Constant, Step, Schedule, "
+    if method in _COMPILED_METHODS and var_idx:
+        raise InputError(f"method={method!r} takes piecewise-constant inputs only (Constant, Step, Schedule, "
                          f"Pulses), not {', '.join(asm.input_names[i] for i, _ in var_idx)}")
     integrator = _make_integrator(asm, method, rtol, atol * asm.state_scale, max_step)
 

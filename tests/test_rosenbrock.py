@@ -1,4 +1,9 @@
-"""simulate(method="Rosenbrock23"): whole segments in compiled code (issue 6).
+"""simulate(method="Rosenbrock23") and simulate(method="NDF"): whole
+segments in compiled code (issue 6).
+
+``NDF`` is the variable-order numerical differentiation formulas of MATLAB's
+ode15s in scipy's BDF form (``components._compiled.ndf``); the tests that
+compare with CVODE run both compiled methods.
 
 The method is the L-stable Rosenbrock 2(3) pair of Shampine and Reichelt
 (MATLAB's ode23s) run by ``components._compiled.rosenbrock23`` on the
@@ -58,8 +63,9 @@ def test_adiabatic_choked_blowdown_closed_form():
     assert err_fine < 2e-7 and fine.stats["rhs_calls"] > 3 * res.stats["rhs_calls"], (err_fine, fine.stats)
 
 
+@pytest.mark.parametrize("method", ["Rosenbrock23", "NDF"])
 @pytest.mark.parametrize("scenario", sorted(seed_rig.SCENARIOS))
-def test_seed_rig_scenarios_match_cvode(scenario):
+def test_seed_rig_scenarios_match_cvode(scenario, method):
     """Every seed-rig scenario (full apply, pulsed build, full exhaust,
     exhaust/build) at the default tolerances (rtol = atol = 1e-6): chamber
     pressure within 2e-5 of 1 MPa and stroke within 1e-5 m of CVODE's at every
@@ -67,14 +73,15 @@ def test_seed_rig_scenarios_match_cvode(scenario):
     sc = seed_rig.SCENARIOS[scenario]
     net = seed_rig.build(**sc["build"])
     ref = net.simulate(t_end=sc["t_end"], inputs=sc["inputs"])
-    ros = net.simulate(t_end=sc["t_end"], inputs=sc["inputs"], method="Rosenbrock23")
+    ros = net.simulate(t_end=sc["t_end"], inputs=sc["inputs"], method=method)
     assert ros.stats["segments"] == ref.stats["segments"]
     np.testing.assert_array_equal(ros.time, ref.time)
     assert np.max(np.abs(ros["chamber.p"] - ref["chamber.p"])) < 20.0
     assert np.max(np.abs(ros["chamber.x"] - ref["chamber.x"])) < 1e-5
 
 
-def test_abs_cycling_matches_cvode():
+@pytest.mark.parametrize("method", ["Rosenbrock23", "NDF"])
+def test_abs_cycling_matches_cvode(method):
     """2 s of build/hold/exhaust every 20 ms (100 segments): the saw-tooth of
     the chamber pressure agrees with CVODE's to 20 Pa everywhere, i.e. no
     error accumulates over the restarts."""
@@ -82,7 +89,7 @@ def test_abs_cycling_matches_cvode():
     cmd = Schedule([(i * 0.02, (1.0, 0.0, -1.0)[i % 3]) for i in range(k)])
     net = seed_rig.build()
     ref = net.simulate(t_end=2.0, inputs={"mod.command": cmd})
-    ros = net.simulate(t_end=2.0, inputs={"mod.command": cmd}, method="Rosenbrock23")
+    ros = net.simulate(t_end=2.0, inputs={"mod.command": cmd}, method=method)
     assert np.max(np.abs(ros["chamber.p"] - ref["chamber.p"])) < 20.0
     assert ros.stats["rhs_calls"] > 0 and ros.stats["njev"] > 0
 
@@ -102,6 +109,8 @@ def test_rosenbrock_errors():
         net.connect(f"o_{port}.b", f"b_{port}.port")
     with pytest.raises(netsim.InputError, match="compiled kernels"):
         net.simulate(t_end=0.01, method="Rosenbrock23")
+    with pytest.raises(netsim.InputError, match="'NDF' needs a network"):
+        net.simulate(t_end=0.01, method="NDF")
     rig = seed_rig.build()
     with pytest.raises(netsim.InputError, match="piecewise-constant"):
         rig.simulate(t_end=0.01, method="Rosenbrock23", inputs={"supply.pressure": Ramp(0.0, 0.005, 9e5, 9.5e5)})
@@ -205,3 +214,49 @@ def test_cvode_callback_compiled_rhs_permuted():
     finally:
         asm.compiled = True
     np.testing.assert_allclose(fast["chamber.p"], ref["chamber.p"], rtol=1e-9)
+
+
+def test_ndf_blowdown_closed_form_and_order():
+    """The adiabatic choked blowdown of test_adiabatic_choked_blowdown_closed_form
+    (P = P0 (1 + n K t)^(-1/n) while choked) by the compiled NDF: at
+    rtol = atol = 1e-8 within 1e-6 relative (a variable-order method: its
+    global error stays within a few hundred rtol over the run, and the
+    smooth solution lets it climb to order 5, so it needs fewer rhs calls
+    than the second-order Rosenbrock pair at the same tolerance); the error
+    shrinks with the tolerance (1e-10: within 3e-8)."""
+    V, A, CD, P0, T0 = 5e-3, 20e-6, 0.8, 951e3, 298.0
+    net = netsim.Network("blowdown")
+    net.add(Reservoir("tank", volume=V, pressure=P0, temperature=T0, thermal="adiabatic"))
+    net.add(Orifice("hole", area=A, cd=CD))
+    net.add(Atmosphere("atm"))
+    net.connect("tank.port", "hole.a")
+    net.connect("hole.b", "atm.port")
+    K = G * CD * A * FC * math.sqrt(2 * R * T0) / V
+    n = (G - 1) / (2 * G)
+    errs = []
+    for tol in (1e-8, 1e-10):
+        res = net.simulate(t_end=1.5, output_step=1e-3, rtol=tol, atol=tol, method="NDF")
+        ok = res["tank.p"] > 101325.0 / RC
+        p_cf = P0 * (1.0 + n * K * res.time) ** (-1.0 / n)
+        errs.append(float(np.max(np.abs(res["tank.p"][ok] / p_cf[ok] - 1.0))))
+        if tol == 1e-8:
+            ros = net.simulate(t_end=1.5, output_step=1e-3, rtol=tol, atol=tol, method="Rosenbrock23")
+            assert res.stats["rhs_calls"] < ros.stats["rhs_calls"], (res.stats, ros.stats)
+    assert errs[0] < 1e-6 and errs[1] < 3e-8, errs
+
+
+def test_ndf_with_controllers():
+    """A sampled controller (2 ms period, bang-bang on the chamber pressure
+    around 500 kPa) drives the seed rig's modulator the same with NDF as with
+    CVODE: the same commands and the chamber pressure within 100 Pa."""
+    from netsim.controllers import sampled
+
+    @sampled(period=2e-3, reads=["chamber.p"], sets=["mod.command"])
+    def bang(t, r):
+        return {"mod.command": 1.0 if r["chamber.p"] < 500e3 else 0.0}
+
+    net = seed_rig.build()
+    ref = net.simulate(t_end=0.3, controllers=[bang])
+    ndf = net.simulate(t_end=0.3, controllers=[bang], method="NDF")
+    assert np.max(np.abs(ndf["chamber.p"] - ref["chamber.p"])) < 100.0
+    np.testing.assert_array_equal(ndf.commands["mod.command"][1], ref.commands["mod.command"][1])
