@@ -276,6 +276,14 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
         _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, _mat(dx, tab[gi, _SO], ns, n))
 
 
+def _layout_arrays(tab, port_is_flow, q, gather, flow_nodes):
+    """The layout table and index arrays as the contiguous int64 / float64
+    arrays the compiled functions are typed for (one signature for all)."""
+    i8, c = np.int64, np.ascontiguousarray
+    return (c(tab, dtype=i8), c(port_is_flow, dtype=i8), c(q, dtype=np.float64), c(gather, dtype=i8),
+            c(flow_nodes, dtype=i8))
+
+
 @numba.njit(cache=True)
 def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
     """:func:`rhs` on states held in the order ``perm`` (an integrator's
@@ -296,11 +304,7 @@ def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_
 def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, perm):
     """``f(y, u, yp) -> finite`` calling :func:`rhs_permuted` on the given
     layout and state order (the CVODE path's callback, ``netsim.solver``)."""
-    tab = np.ascontiguousarray(tab, dtype=np.int64)
-    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    gather = np.ascontiguousarray(gather, dtype=np.int64)
-    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
     perm = np.ascontiguousarray(perm, dtype=np.int64)
     inv = np.empty_like(perm)
     inv[perm] = np.arange(perm.size)
@@ -316,11 +320,7 @@ def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_state
 
 def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
     """``f(x, u) -> dx`` calling :func:`rhs` on the given layout."""
-    tab = np.ascontiguousarray(tab, dtype=np.int64)
-    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    gather = np.ascontiguousarray(gather, dtype=np.int64)
-    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
     n_nodes = int(n_nodes)
 
     f64 = np.float64
@@ -464,6 +464,21 @@ def _band_solve(A, piv, kl, ku, b):
 
 
 @numba.njit(cache=True)
+def _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku):
+    """``W = I - c J`` (J's nonzeros ``vals`` on the CSC pattern, placed in
+    the permuted order ``inv``), factorized by :func:`_band_lu`."""
+    n = W.shape[0]
+    W[:, :] = 0.0
+    for a in range(n):
+        W[a, a] = 1.0
+    for j in range(n):
+        cj = inv[j]
+        for z in range(indptr[j], indptr[j + 1]):
+            W[inv[indices[z]], cj] -= c * vals[z]
+    return _band_lu(W, piv, kl, ku)
+
+
+@numba.njit(cache=True)
 def _solve_perm(A, piv, kl, ku, perm, rhs_vec, out, work):
     """``out = W^-1 rhs_vec`` with W factorized in the permuted order ``perm``."""
     n = perm.size
@@ -552,15 +567,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
         if h < 1e-14 * max(1.0, abs(t)):
             return Y, -2, nf, nj, h, io
         if h != h_lu:
-            W[:, :] = 0.0
-            for a in range(n):
-                W[a, a] = 1.0
-            hd = h * d
-            for j in range(n):
-                cj = inv[j]
-                for z in range(indptr[j], indptr[j + 1]):
-                    W[inv[indices[z]], cj] -= hd * vals[z]
-            if not _band_lu(W, piv, kl, ku):
+            if not _factor_w(W, piv, h * d, vals, indptr, indices, inv, kl, ku):
                 h *= 0.25
                 h_lu = -1.0
                 steps += 1
@@ -629,11 +636,7 @@ def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states,
     one segment of :func:`rosenbrock23` on the given layout, without any Python
     per step. ``structure`` is :func:`netsim.solver.jacobian_structure`'s
     ``(indptr, indices, color_ptr, color_cols, perm, bandwidth)``."""
-    tab = np.ascontiguousarray(tab, dtype=np.int64)
-    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    gather = np.ascontiguousarray(gather, dtype=np.int64)
-    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
@@ -652,11 +655,7 @@ def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, s
     Jacobian of :func:`colored_jacobian` on the given layout (the same steps
     and columns as :class:`netsim.solver._ColoredJacobian`'s batched numpy
     evaluation, one compiled rhs call per color)."""
-    tab = np.ascontiguousarray(tab, dtype=np.int64)
-    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    gather = np.ascontiguousarray(gather, dtype=np.int64)
-    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
     indptr, indices, color_ptr, color_cols, _, _ = structure
     n = int(n_states)
     cols = np.repeat(np.arange(n), np.diff(indptr))
@@ -850,14 +849,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
             converged = False
             while not converged:
                 if not lu_ok:
-                    W[:, :] = 0.0
-                    for a in range(n):
-                        W[a, a] = 1.0
-                    for j in range(n):
-                        cj = inv[j]
-                        for z in range(indptr[j], indptr[j + 1]):
-                            W[inv[indices[z]], cj] -= c * vals[z]
-                    lu_ok = _band_lu(W, piv, kl, ku)
+                    lu_ok = _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku)
                     if not lu_ok:
                         break
                 # simplified Newton iteration (scipy's solve_bdf_system)
@@ -979,11 +971,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
 def make_ndf(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
     """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
     one segment of :func:`ndf` on the given layout (as :func:`make_integrator`)."""
-    tab = np.ascontiguousarray(tab, dtype=np.int64)
-    port_is_flow = np.ascontiguousarray(port_is_flow, dtype=np.int64)
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    gather = np.ascontiguousarray(gather, dtype=np.int64)
-    flow_nodes = np.ascontiguousarray(flow_nodes, dtype=np.int64)
+    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
