@@ -468,8 +468,9 @@ def _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku):
     """``W = I - c J`` (J's nonzeros ``vals`` on the CSC pattern, placed in
     the permuted order ``inv``), factorized by :func:`_band_lu`."""
     n = W.shape[0]
-    W[:, :] = 0.0
-    for a in range(n):
+    for a in range(n):  # only the band is read and written by the factorization
+        for b in range(max(0, a - kl), min(n, a + kl + ku + 1)):
+            W[a, b] = 0.0
         W[a, a] = 1.0
     for j in range(n):
         cj = inv[j]
