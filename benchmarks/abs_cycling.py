@@ -13,7 +13,8 @@ on a trivial right-hand side of the same size.
 
 With ``--methods`` (default both): ``CVODE`` (the default integrator, a
 Python callback per right-hand side) and ``Rosenbrock23`` (each segment in
-compiled code, ``simulate(method="Rosenbrock23")``).
+compiled code, ``simulate(method="Rosenbrock23")``) and ``NDF`` (the
+variable-order compiled NDF, ``simulate(method="NDF")``).
 
     python benchmarks/abs_cycling.py [--t-end 10] [--step 0.02] [--repeat 5] [--methods CVODE Rosenbrock23]
 """
@@ -98,7 +99,7 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--step", type=float, default=0.02)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--methods", nargs="+", default=["CVODE", "Rosenbrock23"])
+    ap.add_argument("--methods", nargs="+", default=["CVODE", "Rosenbrock23", "NDF"])
     args = ap.parse_args(argv)
     rows = [run(args.t_end, args.step, args.repeat, m) for m in args.methods]
     print(f"ABS cycling benchmark (seed rig, build/hold/exhaust every {args.step * 1e3:g} ms), "

@@ -48,7 +48,7 @@ def _apply(net, sc, method, rtol, repeat):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--methods", nargs="+", default=["CVODE", "Rosenbrock23"])
+    ap.add_argument("--methods", nargs="+", default=["CVODE", "Rosenbrock23", "NDF"])
     ap.add_argument("--rtol", nargs="+", type=float, default=[1e-6, 1e-4])
     args = ap.parse_args(argv)
     t = time.perf_counter()
@@ -72,7 +72,7 @@ def main(argv=None):
     runs = []
     ref = None
     for method in args.methods:
-        if method == "Rosenbrock23" and not compiled:
+        if method in ("Rosenbrock23", "NDF") and not compiled:
             continue
         for rtol in args.rtol:
             net.simulate(t_end=0.06, inputs=sc["inputs"], method=method, rtol=rtol, atol=rtol)  # warm-up

@@ -169,7 +169,7 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--chunk", type=int, default=10)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--method", default="CVODE", choices=["CVODE", "Rosenbrock23"])
+    ap.add_argument("--method", default="CVODE", choices=["CVODE", "Rosenbrock23", "NDF"])
     ap.add_argument("--study", action="store_true", help="run the sweep through netsim.Study (serial vs local)")
     args = ap.parse_args(argv)
     if args.study:
