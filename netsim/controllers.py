@@ -309,7 +309,7 @@ class _CvodeStepper:
     def __init__(self, asm, rtol, atol_vec, max_step):
         import sksundae
 
-        from .solver import _band_order, _ColoredJacobian
+        from .solver import _band_order, _ColoredJacobian, _cvode_jacfn, _cvode_rhsfn
 
         n = asm.n_states
         perm, bw = _band_order(asm) if n else (np.arange(n), 0)
@@ -325,21 +325,12 @@ class _CvodeStepper:
         else:
             opts.update(linsolver="sparse", sparsity=asm.jac_sparsity.tocsr()[perm][:, perm])
         box = self.box = {}
-
-        def rhsfn(t, y, yp):
-            yp[:] = box["fun"](t, y[inv])[perm]
-
+        rhsfn = _cvode_rhsfn(asm, perm, inv, box)
         if n and opts["linsolver"] in ("band", "dense"):
-            # the colored one-call Jacobian also for dense systems: a restart
-            # needs a fresh Jacobian, and CVODE's own difference quotients
-            # cost one right-hand side per state
-            colored = _ColoredJacobian(asm)
-
-            def jacfn(t, y, yp, JJ):
-                J = colored(y[inv], yp[inv], box["fun"].inputs(t))
-                JJ[:, :] = J[np.ix_(perm, perm)]
-
-            opts["jacfn"] = jacfn
+            # the colored Jacobian also for dense systems: a restart needs a
+            # fresh Jacobian, and CVODE's own difference quotients cost one
+            # right-hand side per state
+            opts["jacfn"] = _cvode_jacfn(_ColoredJacobian(asm), perm, inv, box)
         self.solver = sksundae.cvode.CVODE(rhsfn, **opts)
 
     def restart(self, t, x, fun, t_bound):

@@ -268,6 +268,38 @@ def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
     return integrate
 
 
+def _cvode_rhsfn(asm, perm, inv, box):
+    """CVODE's callback ``rhsfn(t, y, yp)`` on the states in the order
+    ``perm``, for the segment function ``box["fun"]`` (:func:`_segment_fun`):
+    on a compiled network one compiled call reorders, evaluates and checks
+    (falling back to the checked rhs, which raises with its diagnosis, on a
+    non-finite derivative)."""
+    fast = asm.compiled_rhs_permuted(perm)
+    if fast is not None:
+        def rhsfn(t, y, yp):
+            fun = box["fun"]
+            asm.nfev += 1
+            fun.where[0] = t
+            if not fast(y, fun.inputs(t), yp):
+                yp[:] = fun(t, y[inv])[perm]
+    elif np.array_equal(perm, np.arange(perm.size)):  # no reordering: no copies
+        def rhsfn(t, y, yp):
+            yp[:] = box["fun"](t, y)
+    else:
+        def rhsfn(t, y, yp):
+            yp[:] = box["fun"](t, y[inv])[perm]
+    return rhsfn
+
+
+def _cvode_jacfn(colored, perm, inv, box):
+    """CVODE's ``jacfn`` from a :class:`_ColoredJacobian`, in the order ``perm``."""
+    def jacfn(t, y, yp, JJ):
+        J = colored(y[inv], yp[inv], box["fun"].inputs(t))
+        JJ[:, :] = J[np.ix_(perm, perm)]
+
+    return jacfn
+
+
 def _make_integrator(asm, method, rtol, atol_vec, max_step):
     """A function ``(fun, a, b, x0, t_eval) -> _Segment`` for ``method``.
 
@@ -297,30 +329,9 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
             S = asm.jac_sparsity.tocsr()[perm][:, perm]
             opts.update(linsolver="sparse", sparsity=S)
         box = {}
-        fast = asm.compiled_rhs_permuted(perm)
-
-        if fast is not None:  # one compiled call per rhs: reorder, evaluate, check
-            def rhsfn(t, y, yp):
-                fun = box["fun"]
-                asm.nfev += 1
-                fun.where[0] = t
-                if not fast(y, fun.inputs(t), yp):
-                    yp[:] = fun(t, y[inv])[perm]  # the checked path: raises with its diagnosis
-        elif np.array_equal(perm, np.arange(n)):  # no reordering: no copies
-            def rhsfn(t, y, yp):
-                yp[:] = box["fun"](t, y)
-        else:
-            def rhsfn(t, y, yp):
-                yp[:] = box["fun"](t, y[inv])[perm]
-
+        rhsfn = _cvode_rhsfn(asm, perm, inv, box)
         if n > 16 and opts["linsolver"] == "band":
-            colored = _cached(asm, "colored_jacobian", _ColoredJacobian)
-
-            def jacfn(t, y, yp, JJ):
-                J = colored(y[inv], yp[inv], box["fun"].inputs(t))
-                JJ[:, :] = J[np.ix_(perm, perm)]
-
-            opts["jacfn"] = jacfn
+            opts["jacfn"] = _cvode_jacfn(_cached(asm, "colored_jacobian", _ColoredJacobian), perm, inv, box)
         solver = sksundae.cvode.CVODE(rhsfn, **opts)
 
         def integrate(fun, a, b, x0, t_eval):
