@@ -8,26 +8,271 @@ and enthalpy flows of its flow ports (positive into the component),
 component's port / state / parameter order. The spec functions at the end
 return ``(components._compiled, kind, Q)`` for a kernel group, or None when
 the group's options are not compiled.
+
+======================  =====  ================================================
+component               kind   compiled when
+======================  =====  ================================================
+``Line``                6      ``model="lumped"`` (any ``ends``, ``thermal``,
+                               ``damping``, ``turbulent``)
+``CheckValve``          7      always
+``QuickReleaseValve``   8      always
+``SolenoidModulator``   9      any ``exhaust_without_hold``
+======================  =====  ================================================
+
+The equations are the numpy kernels' (the reference), in the same order of
+operations, so the two agree to rounding (``tests/test_compiled_flow.py``):
+the lumped line's rates are :func:`components._fast.line_rates1`, the body of
+the numpy kernel's :func:`components._fast.line_rates`; the seats are
+:func:`components._fast._seat_flow` and :func:`netsim._fast.orifice_mass_flow_scalar`.
 """
 
 from __future__ import annotations
 
 import numba
+import numpy as np
+
+from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar
+from netsim.gas import CP_AIR, R_AIR
+
+from ._fast import _clip, _seat_flow, _smooth_opening, line_rates1
 
 LINE, CHECK_VALVE, QUICK_RELEASE, SOLENOID_MODULATOR = 6, 7, 8, 9
 FIRST_KIND = 6
 
+# ----------------------------------------------------------------- Line (kind 6)
+# Q rows of a lumped line: scalars (options as floats), then the per-node and
+# per-face arrays, N rows of node volumes, nf rows of A/l and of the laminar
+# resistances of the state faces f0 .. f1-1 (nf = f1 - f0)
+(_LN, _LF0, _LF1, _LKR, _LDAMPED, _LTURB, _LFLOW_A, _LFLOW_B, _LISENTROPIC, _LP0, _LT0, _LTAU_D, _LRE,
+ _LP_FLOOR, _LBLASIUS) = range(15)
+_LV = 15  # first row of V
 
+
+@numba.njit(cache=True, inline="always")
+def _line_T(Q, i, p):
+    """Line._compute_nodes for one node: T0 (isentropic from max(p, floor)) or T0."""
+    if Q[_LISENTROPIC, i] != 0.0:
+        floor = Q[_LP_FLOOR, i]
+        return isentropic_temperature_scalar(floor if p < floor else p, Q[_LP0, i], Q[_LT0, i])
+    return Q[_LT0, i]
+
+
+@numba.njit(cache=True, inline="always")
+def _line_node(X, Q, P, T):
+    for i in range(P.shape[1]):
+        N = int(Q[_LN, i])
+        j = 0
+        if Q[_LFLOW_A, i] == 0.0:
+            P[j, i] = X[0, i]
+            T[j, i] = _line_T(Q, i, X[0, i])
+            j += 1
+        if Q[_LFLOW_B, i] == 0.0:
+            P[j, i] = X[N - 1, i]
+            T[j, i] = _line_T(Q, i, X[N - 1, i])
+
+
+@numba.njit(cache=True, inline="always")
+def _line_flows(X, Q, T, M, H):
+    """Line.port_flows (lumped): the end faces' flows, upwind enthalpy."""
+    for i in range(M.shape[1]):
+        N = int(Q[_LN, i])
+        nf = int(Q[_LF1, i]) - int(Q[_LF0, i])
+        j = 0
+        if Q[_LFLOW_A, i] != 0.0:
+            ma = X[N, i]
+            M[j, i] = ma
+            H[j, i] = CP_AIR * (T[0, i] if ma >= 0.0 else _line_T(Q, i, X[0, i])) * ma
+            j += 1
+        if Q[_LFLOW_B, i] != 0.0:
+            mb = X[N + nf - 1, i]
+            M[j, i] = -mb
+            H[j, i] = -CP_AIR * (_line_T(Q, i, X[N - 1, i]) if mb >= 0.0 else T[1, i]) * mb
+
+
+@numba.njit(cache=True, inline="always")
+def _line_derivatives(X, Q, P, T, M, D):
+    n = X.shape[1]
+    if n == 0:
+        return
+    N = int(Q[_LN, 0])  # one ladder size per group (the states are part of the kernel key)
+    Tn = np.empty(N)
+    F = np.empty(N + 1)
+    for i in range(n):
+        f0, f1 = int(Q[_LF0, i]), int(Q[_LF1, i])
+        nf = f1 - f0
+        for j in range(N):
+            Tn[j] = _line_T(Q, i, X[j, i])
+        for k in range(nf):
+            F[f0 + k] = X[N + k, i]
+        if Q[_LFLOW_A, i] == 0.0:
+            F[0] = M[0, i]   # volume end a: the net inflow from the elements attached
+        if Q[_LFLOW_B, i] == 0.0:
+            F[N] = -M[1, i]  # volume end b: face N carries the outflow
+        line_rates1(X[:N, i], Tn, F, P[0, i], P[1, i], T[0, i], T[1, i], Q[_LKR, i], Q[_LV: _LV + N, i],
+                    Q[_LTAU_D, i], Q[_LV + N: _LV + N + nf, i], Q[_LV + N + nf: _LV + N + 2 * nf, i], Q[_LRE, i],
+                    f0, f1, Q[_LDAMPED, i] != 0.0, Q[_LTURB, i] != 0.0, Q[_LP_FLOOR, i], Q[_LBLASIUS, i], D[:, i])
+
+
+# ----------------------------------------------------------------- valves (kinds 7-9)
+@numba.njit(cache=True, inline="always")
+def _check_valve_flows(Q, P, T, M, H):
+    """CheckValve.port_flows; Q rows crack_pressure, band, cd, area, b_lam."""
+    for i in range(M.shape[1]):
+        pi, po = P[0, i], P[1, i]
+        s = _smooth_opening(pi - po, Q[0, i], Q[1, i])
+        m = orifice_mass_flow_scalar(pi, T[0, i], po, T[1, i], Q[2, i] * Q[3, i] * s, Q[4, i])
+        m = 0.0 if m < 0.0 else m
+        h = CP_AIR * T[0, i] * m
+        M[0, i], M[1, i] = m, -m
+        H[0, i], H[1, i] = h, -h
+
+
+@numba.njit(cache=True, inline="always")
+def _quick_release_flows(Q, P, T, M, H):
+    """QuickReleaseValve.port_flows; Q rows apply_differential, release_differential,
+    band, cd, apply_area, exhaust_area, b_lam."""
+    for i in range(M.shape[1]):
+        pi, pd, pe = P[0, i], P[1, i], P[2, i]
+        Ti, Td, Te = T[0, i], T[1, i], T[2, i]
+        dp = pi - pd
+        s_a = _smooth_opening(dp, Q[0, i], Q[2, i])
+        s_e = _smooth_opening(-dp, Q[1, i], Q[2, i])
+        m_a = orifice_mass_flow_scalar(pi, Ti, pd, Td, Q[3, i] * Q[4, i] * s_a, Q[6, i])
+        m_a = 0.0 if m_a < 0.0 else m_a
+        m_e = orifice_mass_flow_scalar(pd, Td, pe, Te, Q[3, i] * Q[5, i] * s_e, Q[6, i])
+        h_a = CP_AIR * Ti * m_a
+        h_e = CP_AIR * (Td if m_e >= 0.0 else Te) * m_e
+        M[0, i], M[1, i], M[2, i] = m_a, m_e - m_a, -m_e
+        H[0, i], H[1, i], H[2, i] = h_a, h_e - h_a, -h_e
+
+
+@numba.njit(cache=True, inline="always")
+def _solenoid_flows(X, Q, P, T, M, H):
+    """SolenoidModulator.port_flows; Q rows supply_area, exhaust_area, cd, b_lam, lag, mode."""
+    for i in range(M.shape[1]):
+        a_b = Q[2, i] * Q[0, i] * _clip(X[0, i], 0.0, 1.0)
+        a_e = Q[2, i] * Q[1, i] * _clip(X[1, i], 0.0, 1.0)
+        m1, h1 = _seat_flow(P[0, i], T[0, i], P[1, i], T[1, i], a_b, Q[3, i])
+        m2, h2 = _seat_flow(P[1, i], T[1, i], P[2, i], T[2, i], a_e, Q[3, i])
+        M[0, i], M[1, i], M[2, i] = m1, m2 - m1, -m2
+        H[0, i], H[1, i], H[2, i] = h1, h2 - h1, -h2
+
+
+@numba.njit(cache=True, inline="always")
+def _solenoid_derivatives(X, U, Q, D):
+    """SolenoidModulator.derivatives: first-order lags towards the solenoid
+    targets (components._piston.solenoid_targets; mode 1 = exhaust alone closes
+    the supply too)."""
+    for i in range(X.shape[1]):
+        h = U[0, i] > 0.5
+        e = U[1, i] > 0.5
+        closed = (h or e) if Q[5, i] != 0.0 else h
+        t_sup = 0.0 if closed else 1.0
+        t_exh = 1.0 if e else 0.0
+        D[0, i] = (t_sup - X[0, i]) / Q[4, i]
+        D[1, i] = (t_exh - X[1, i]) / Q[4, i]
+
+
+# ----------------------------------------------------------------- dispatch
 @numba.njit(cache=True)
 def node(kind, X, U, Q, P, T):
-    return
+    if kind == LINE:
+        _line_node(X, Q, P, T)
 
 
 @numba.njit(cache=True)
 def flows(kind, X, U, Q, P, T, M, H):
-    return
+    if kind == LINE:
+        _line_flows(X, Q, T, M, H)
+    elif kind == CHECK_VALVE:
+        _check_valve_flows(Q, P, T, M, H)
+    elif kind == QUICK_RELEASE:
+        _quick_release_flows(Q, P, T, M, H)
+    elif kind == SOLENOID_MODULATOR:
+        _solenoid_flows(X, Q, P, T, M, H)
 
 
 @numba.njit(cache=True)
 def derivatives(kind, X, U, Q, P, T, M, H, D):
-    return
+    if kind == LINE:
+        _line_derivatives(X, Q, P, T, M, D)
+    elif kind == SOLENOID_MODULATOR:
+        _solenoid_derivatives(X, U, Q, D)
+
+
+# ----------------------------------------------------------------- per-class specs
+def _backend():
+    from . import _compiled
+
+    return _compiled
+
+
+_HELPERS = {
+    "Line": ("_block", "_nodes", "_compute_nodes", "_face_flows", "friction", "_rates_compiled", "_lowpass_flow"),
+    "CheckValve": ("_flow",),
+    "QuickReleaseValve": ("_flows",),
+    "SolenoidModulator": ("_targets",),
+}
+"""Private kernel helpers of each class (besides the engine's kernel methods,
+``components._compiled._KERNEL_METHODS``): a subclass redefining one has other
+equations and no compiled kernel."""
+
+
+def same_kernels(cls, base):
+    """:func:`components._compiled.same_kernels`, and ``cls`` redefines none
+    of ``base``'s private kernel helpers (:data:`_HELPERS`) either."""
+    if not _backend().same_kernels(cls, base):
+        return False
+    below = cls.__mro__[:cls.__mro__.index(base)]  # the subclasses between cls and base
+    return not any(m in k.__dict__ for k in below for m in _HELPERS[base.__name__])
+
+
+def _rows(g, names):
+    return [np.broadcast_to(np.asarray(g.p[k], dtype=float), (g.n,)) for k in names]
+
+
+def _spec(kind, rows, n):
+    return _backend(), kind, np.array(rows, dtype=float).reshape(len(rows), n)
+
+
+def line(g):
+    """Spec of a lumped :class:`~components.line.Line` group (None for ``lowpass``)."""
+    if g.opt.model != "lumped":
+        return None
+    from .line import _BLASIUS_CROSS, _P_FLOOR
+
+    q, o, n = g.p, g.opt, g.n
+    full = np.ones(n)
+    rows = [o.N * full, o.face_slice.start * full, o.face_slice.stop * full,
+            o.k * R_AIR * full,  # the factor the numpy kernel passes to line_rates
+            float(bool(o.damped)) * full, float(bool(o.turbulent)) * full,
+            float(bool(o.flow_a)) * full, float(bool(o.flow_b)) * full,
+            float(o.thermal == "isentropic") * full,
+            *_rows(g, ("pressure", "temperature", "tau_d", "re_per_mdot")),
+            _P_FLOOR * full, _BLASIUS_CROSS * full]
+    assert len(rows) == _LV
+    rows += list(np.asarray(q.V, dtype=float).reshape(n, -1).T)
+    rows += list(np.asarray(q.A_ell_f, dtype=float).reshape(n, -1).T)
+    rows += list(np.asarray(q.r_lam_f, dtype=float).reshape(n, -1).T)
+    return _spec(LINE, rows, n)
+
+
+def check_valve(g):
+    """Spec of a :class:`~components.check_valve.CheckValve` group."""
+    return _spec(CHECK_VALVE, _rows(g, ("crack_pressure", "band", "cd", "area", "b_lam")), g.n)
+
+
+def quick_release(g):
+    """Spec of a :class:`~components.quick_release.QuickReleaseValve` group."""
+    return _spec(QUICK_RELEASE, _rows(g, ("apply_differential", "release_differential", "band", "cd", "apply_area",
+                                          "exhaust_area", "b_lam")), g.n)
+
+
+_EXHAUST_ALONE = {"blow_through": 0.0, "exhaust": 1.0}
+
+
+def solenoid_modulator(g):
+    """Spec of a :class:`~components.solenoid_modulator.SolenoidModulator` group."""
+    rows = _rows(g, ("supply_area", "exhaust_area", "cd", "b_lam", "lag"))
+    rows.append(np.full(g.n, _EXHAUST_ALONE[g.opt.exhaust_without_hold]))
+    return _spec(SOLENOID_MODULATOR, rows, g.n)

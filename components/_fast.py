@@ -93,9 +93,8 @@ def seat_area(lift, diameter, cap):
     return _seat(lift, diameter, cap)
 
 
-@numba.vectorize(_sig(3), cache=True)
-def smooth_opening(dp, crack, band):
-    """C1 smoothstep opening fraction [-] (see :func:`components.check_valve.smooth_opening`)."""
+@numba.njit(cache=True, inline="always")
+def _smooth_opening(dp, crack, band):
     xi = (dp - crack) / band
     if xi != xi:
         return math.nan
@@ -104,6 +103,12 @@ def smooth_opening(dp, crack, band):
     elif xi > 1.0:
         xi = 1.0
     return xi * xi * (3.0 - 2.0 * xi)
+
+
+@numba.vectorize(_sig(3), cache=True)
+def smooth_opening(dp, crack, band):
+    """C1 smoothstep opening fraction [-] (see :func:`components.check_valve.smooth_opening`)."""
+    return _smooth_opening(dp, crack, band)
 
 
 @numba.njit(cache=True)
@@ -146,10 +151,51 @@ chamber_acceleration = _plain(chamber_acceleration)
 
 
 @numba.njit(cache=True)
+def line_rates1(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot, f0, f1, damped, turbulent,
+                p_floor, blasius_cross, out):
+    """Derivatives of ONE lumped line (:meth:`components.line.Line.derivatives`),
+    in the numpy kernel's order of operations: the body of :func:`line_rates`,
+    also called by the compiled whole-network kernel
+    (:mod:`components._compiled_flow`).
+
+    ``p``, ``T`` (N,) node pressures and temperatures; ``F`` (N+1,) face mass
+    flows; ``Pa``, ``Pb``, ``Ta``, ``Tb`` the end nodes; ``V`` (N,);
+    ``A_ell``, ``r_lam`` (nf,) for the state faces ``f0 .. f1-1``. Writes
+    ``out`` (N + nf,): dp/dt of the nodes, then dmdot/dt of the state faces.
+    """
+    N = p.shape[0]
+    for j in range(N):
+        out[j] = kR * T[j] * (F[j] - F[j + 1]) / V[j]
+    for jj in range(f0, f1):
+        # extended nodes: 0 = end a, 1..N = p0..p{N-1}, N+1 = end b
+        if jj == 0:
+            pl, Tl = Pa, Ta
+            ql = pl
+        else:
+            pl, Tl = p[jj - 1], T[jj - 1]
+            ql = pl + tau_d * out[jj - 1] if damped else pl
+        if jj == N:
+            pr, Tr = Pb, Tb
+            qr = pr
+        else:
+            pr, Tr = p[jj], T[jj]
+            qr = pr + tau_d * out[jj] if damped else pr
+        rho = (0.5 / 287.05) * ((pl if pl > p_floor else p_floor) / Tl
+                                + (pr if pr > p_floor else p_floor) / Tr)
+        k = jj - f0
+        mdot = F[jj]
+        fr = r_lam[k] * mdot / rho
+        if turbulent:
+            re = abs(mdot) * re_per_mdot
+            fr = fr * math.sqrt(1.0 + (re ** 0.75 / blasius_cross) ** 2)
+        out[N + k] = A_ell[k] * (ql - qr - fr)
+
+
+@numba.njit(cache=True)
 def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot, f0, f1, damped, turbulent,
                p_floor, blasius_cross, out):
     """Derivatives of the lumped line ladder (:meth:`components.line.Line.derivatives`),
-    in the numpy kernel's order of operations.
+    in the numpy kernel's order of operations (:func:`line_rates1` per line).
 
     ``p``, ``T`` (B, n, N) node pressures and temperatures; ``F`` (B, n, N+1)
     face mass flows; ``Pa``, ``Pb``, ``Ta``, ``Tb`` (B, n) the end nodes;
@@ -158,35 +204,11 @@ def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot,
     the nodes, then dmdot/dt of the state faces.
     """
     B, n, N = p.shape
-    dp = np.empty(N)
     for b in range(B):
         for i in range(n):
-            for j in range(N):
-                dp[j] = kR * T[b, i, j] * (F[b, i, j] - F[b, i, j + 1]) / V[i, j]
-                out[b, i, j] = dp[j]
-            for jj in range(f0, f1):
-                # extended nodes: 0 = end a, 1..N = p0..p{N-1}, N+1 = end b
-                if jj == 0:
-                    pl, Tl = Pa[b, i], Ta[b, i]
-                    ql = pl
-                else:
-                    pl, Tl = p[b, i, jj - 1], T[b, i, jj - 1]
-                    ql = pl + tau_d[i] * dp[jj - 1] if damped else pl
-                if jj == N:
-                    pr, Tr = Pb[b, i], Tb[b, i]
-                    qr = pr
-                else:
-                    pr, Tr = p[b, i, jj], T[b, i, jj]
-                    qr = pr + tau_d[i] * dp[jj] if damped else pr
-                rho = (0.5 / 287.05) * ((pl if pl > p_floor else p_floor) / Tl
-                                        + (pr if pr > p_floor else p_floor) / Tr)
-                k = jj - f0
-                mdot = F[b, i, jj]
-                fr = r_lam[i, k] * mdot / rho
-                if turbulent:
-                    re = abs(mdot) * re_per_mdot[i]
-                    fr = fr * math.sqrt(1.0 + (re ** 0.75 / blasius_cross) ** 2)
-                out[b, i, N + k] = A_ell[i, k] * (ql - qr - fr)
+            line_rates1(p[b, i], T[b, i], F[b, i], Pa[b, i], Pb[b, i], Ta[b, i], Tb[b, i], kR, V[i], tau_d[i],
+                        A_ell[i], r_lam[i], re_per_mdot[i], f0, f1, damped, turbulent, p_floor, blasius_cross,
+                        out[b, i])
 
 
 @numba.njit(cache=True, inline="always")

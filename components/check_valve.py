@@ -120,6 +120,16 @@ class CheckValve(Component):
         super().__init__(name, area=area, cd=cd, crack_pressure=crack_pressure, **kw)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class
+        (:mod:`components._compiled_flow`), or None."""
+        from . import _compiled_flow
+
+        if not _compiled_flow.same_kernels(g.cls, CheckValve):
+            return None
+        return _compiled_flow.check_valve(g)
+
+    @classmethod
     def _flow(cls, g, P, T):
         q = g.p
         pi, po = P["inlet"], P["outlet"]

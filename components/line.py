@@ -488,6 +488,16 @@ class Line(Component):
         g.opt["damped"] = bool(np.any(q.tau_d > 0.0))
         g.opt["compiled_rates"] = True  # False: the numpy derivatives (kept as the reference)
 
+    @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class
+        (:mod:`components._compiled_flow`), or None."""
+        from . import _compiled_flow
+
+        if not _compiled_flow.same_kernels(g.cls, Line):
+            return None
+        return _compiled_flow.line(g)
+
     @staticmethod
     def _block(x, start, names):
         """States ``names`` (positions ``start ..`` of the group's state-major

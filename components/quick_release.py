@@ -117,6 +117,16 @@ class QuickReleaseValve(Component):
         super().__init__(name, **kw)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class
+        (:mod:`components._compiled_flow`), or None."""
+        from . import _compiled_flow
+
+        if not _compiled_flow.same_kernels(g.cls, QuickReleaseValve):
+            return None
+        return _compiled_flow.quick_release(g)
+
+    @classmethod
     def _flows(cls, g, P, T):
         q = g.p
         pi, pd, pe = P["inlet"], P["delivery"], P["exhaust"]

@@ -124,6 +124,16 @@ class SolenoidModulator(Component):
         return {"s_supply": 1.0, "s_exhaust": 0.0}
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this exact class
+        (:mod:`components._compiled_flow`), or None."""
+        from . import _compiled_flow
+
+        if not _compiled_flow.same_kernels(g.cls, SolenoidModulator):
+            return None
+        return _compiled_flow.solenoid_modulator(g)
+
+    @classmethod
     def _targets(cls, g, u):
         return solenoid_targets(u["hold"], u["exhaust"], g.opt.exhaust_without_hold)
 
