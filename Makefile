@@ -23,6 +23,7 @@ bench: $(STAMP)  ## benchmarks (print tables and JSON; issue 6 targets, see benc
 	$(BIN)/python benchmarks/chain.py --n 10 40 160 640
 	cd benchmarks && ../$(BIN)/python chain_reference.py
 	$(BIN)/python benchmarks/bobtail.py
+	$(BIN)/python benchmarks/compiled_flow.py
 	$(BIN)/python benchmarks/abs_cycling.py
 	$(BIN)/python benchmarks/sweep.py
 

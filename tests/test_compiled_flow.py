@@ -243,3 +243,61 @@ def test_bobtail_flow_groups_compiled():
             assert spec is not None, g.cls.__name__
             kinds.setdefault(g.cls.__name__, []).append(spec[1])
     assert kinds == {"Line": [6, 6, 6, 6], "CheckValve": [7], "QuickReleaseValve": [8], "SolenoidModulator": [9]}
+
+
+def test_bobtail_flow_kernels_match_numpy():
+    """On the bobtail itself (its real line sizes: N = 2 to 9 nodes, 4 to 19
+    states per line), each kind 6-9 group's compiled ``node``, ``flows`` and
+    ``derivatives``, fed the port states and node inflows of the numpy
+    evaluation, give that evaluation's node states, port flows and state
+    rates to 1e-12 relative, at 20 random states (pressures +-20 %, flows
+    +-20 % of their scale, every solenoid input pair, random pedal). The
+    relay and foot valves stay on numpy here (kinds 10-11 are compiled
+    elsewhere), so the whole-network rhs is compared per group."""
+    from components import _compiled_flow as cf
+    from layouts import bobtail
+
+    asm = bobtail.build().assemble()
+    rng = np.random.default_rng(11)
+
+    def close(a, b):
+        assert np.all(np.abs(a - b) <= 1e-12 * np.abs(b) + 1e-300), (a, b)
+
+    checked = set()
+    for _ in range(20):
+        x = asm.x0 * (1.0 + 0.2 * rng.standard_normal(asm.n_states))
+        x += 0.2 * asm.state_scale * rng.standard_normal(asm.n_states)
+        u = asm.u0.copy()
+        for i, spec in enumerate(asm.input_specs):
+            u[i] = rng.choice(spec.values) if spec.values is not None else rng.uniform(0.0, 1.0)
+        asm.compiled = False
+        dx = asm.evaluate(x, u)  # one point: the numpy kernels on the work arrays asm._one
+        _, _, Pn, Tn, Pg, Tg, mf, hf, mn, hn = asm._one[:10]
+        for g, cls, _, inputs, ports, vol, flows, net, (o, ns, n) in asm._plan:
+            spec = cls.compiled(g) if hasattr(cls, "compiled") else None
+            if spec is None or not cf.FIRST_KIND <= spec[1] < cf.FIRST_KIND + 4:
+                continue
+            checked.update(c.name for c in g.components)
+            kind, Q = spec[1], np.ascontiguousarray(spec[2])
+            X = np.ascontiguousarray(x[o: o + ns * n].reshape(ns, n))
+            U = np.array([u[sl] for _, sl in inputs]).reshape(len(inputs), n)
+            P = np.array([Pg[sl] for _, sl in ports])
+            T = np.array([Tg[sl] for _, sl in ports])
+            Pv, Tv = np.empty((len(vol), n)), np.empty((len(vol), n))
+            cf.node(kind, X, U, Q, Pv, Tv)
+            for j, (_, sl) in enumerate(vol):
+                close(Pv[j], Pn[sl])
+                close(Tv[j], Tn[sl])
+            Mf, Hf = np.empty((len(flows), n)), np.empty((len(flows), n))
+            cf.flows(kind, X, U, Q, P, T, Mf, Hf)
+            for j, (_, sl) in enumerate(flows):
+                close(Mf[j], mf[sl])
+                close(Hf[j], hf[sl])
+            M = np.array([(mf if is_flow else mn)[sl] for _, sl, is_flow in net])
+            H = np.array([(hf if is_flow else hn)[sl] for _, sl, is_flow in net])
+            D = np.empty((ns, n))
+            cf.derivatives(kind, X, U, Q, P, T, M, H, D)
+            close(D.ravel(), dx[o: o + ns * n])
+    names = {"check_primary", "check_secondary", "quick_release", "line_fv_primary", "line_fv_secondary",
+             "line_front_control", "line_rear_control", "line_relay_supply"}
+    assert checked == names | {f"{kind}_{w}" for kind in ("mod", "hose") for w in bobtail.WHEEL_ENDS}
