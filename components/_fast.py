@@ -21,8 +21,9 @@ import math
 import numba
 import numpy as np
 
-from netsim._fast import orifice_mass_flow_scalar, upstream_temperature_scalar
+from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
 from netsim.gas import CP_AIR as _CP
+from netsim.gas import R_AIR as _R
 
 _F8 = "float64("
 
@@ -202,40 +203,77 @@ def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
+@numba.njit(cache=True, inline="always")
+def poppet_contact_scalar(delta, seat_stiffness, preload, rate):
+    """Scalar body of :func:`components._piston.poppet_contact`: (force [N], inlet lift [m])
+    of a seated poppet pushed by a piston ``delta`` [m] beyond first contact."""
+    d = 0.0 if delta < 0.0 else delta  # (NaN passes through, as np.maximum)
+    lift = (seat_stiffness * d - preload) / (seat_stiffness + rate)
+    lift = 0.0 if lift < 0.0 else lift
+    return seat_stiffness * (d - lift), lift
+
+
+@numba.njit(cache=True, inline="always")
+def cavity_temperature_scalar(mode, p, m, V, p0, T0):
+    """Scalar body of :func:`components._piston.cavity_temperature` [K], with the
+    thermal model as a number: 0 isothermal, 1 isentropic, 2 adiabatic
+    (``m`` [kg] read only then)."""
+    if mode == 0.0:
+        return T0
+    if mode == 1.0:
+        return isentropic_temperature_scalar(p, p0, T0)
+    return _clip(p * V / ((1e-300 if m < 1e-300 else m) * _R), 1.0, 1e4)
+
+
+@numba.njit(cache=True, inline="always")
+def foot_valve_flows_scalar(pp, ps, pedal, p_s1, T_s1, p_s2, T_s2, p_d1, T_d1, p_d2, T_d2, p_ex, T_ex, Q, i):
+    """Seat flows of one :class:`components.foot_valve.FootValve` instance
+    (``_sections`` then ``_flows``, in their order of operations): ``pp``,
+    ``ps`` primary and secondary cavity pressures [Pa], ``pedal`` [-], the
+    pressures [Pa] and temperatures [K] of the ports primary_supply,
+    secondary_supply, primary_delivery, secondary_delivery and exhaust, and
+    ``Q[:, i]`` whose first 22 rows are the parameters in
+    :data:`FOOT_VALVE_PARAMS` order. Returns (m_in1, h_in1, m_ex1, h_ex1,
+    m_in2, h_in2, m_ex2, h_ex2) [kg/s, W], inlets supply -> delivery,
+    exhausts delivery -> exhaust. Shared by :func:`foot_valve_flows` and the
+    compiled whole-network kernel (:mod:`components._compiled_valves`)."""
+    p_atm, stroke, k_grad, free, lift_ex, f0p = Q[0, i], Q[1, i], Q[2, i], Q[3, i], Q[4, i], Q[5, i]
+    kp, a_p, k1, fv0, kv, gap = Q[6, i], Q[7, i], Q[8, i], Q[9, i], Q[10, i], Q[11, i]
+    a_relay, a_sec, f0s, ks, cd = Q[12, i], Q[13, i], Q[14, i], Q[15, i], Q[16, i]
+    d_in, a_inp, d_ex, a_exp, b = Q[17, i], Q[18, i], Q[19, i], Q[20, i], Q[21, i]
+    g1 = pp - p_atm
+    g2 = ps - p_atm
+    f1 = k_grad * (pedal * stroke - free - lift_ex) - f0p - kp * lift_ex - a_p * g1
+    h1 = _clip(-f1 / k1, 0.0, lift_ex)
+    y1_free = (f1 - fv0) / (k1 + kv)
+    y1_free = y1_free if y1_free > 0.0 else 0.0
+    y1 = y1_free if y1_free < gap else gap
+    push = (k1 + kv) * (y1_free - y1)
+    f2 = a_relay * g1 + push - a_sec * g2 - f0s - ks * lift_ex
+    h2 = _clip(-f2 / ks, 0.0, lift_ex)
+    y2 = (f2 - fv0) / (ks + kv)
+    y2 = y2 if y2 > 0.0 else 0.0
+    m_in1, h_in1 = _seat_flow(p_s1, T_s1, p_d1, T_d1, cd * _seat(y1, d_in, a_inp), b)
+    m_ex1, h_ex1 = _seat_flow(p_d1, T_d1, p_ex, T_ex, cd * _seat(h1, d_ex, a_exp), b)
+    m_in2, h_in2 = _seat_flow(p_s2, T_s2, p_d2, T_d2, cd * _seat(y2, d_in, a_inp), b)
+    m_ex2, h_ex2 = _seat_flow(p_d2, T_d2, p_ex, T_ex, cd * _seat(h2, d_ex, a_exp), b)
+    return m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2
+
+
 @numba.njit(cache=True)
 def foot_valve_flows(pp, ps, pedal, P, T, Q, out):
     """Seat flows of :class:`components.foot_valve.FootValve`
-    (``_sections`` then ``_flows``, in their order of operations), per
-    instance of flattened arrays: ``pp``, ``ps``, ``pedal`` (k,) primary and
-    secondary cavity pressures and pedal; ``P``, ``T`` (5, k) at the ports
-    primary_supply, secondary_supply, primary_delivery, secondary_delivery,
-    exhaust; ``Q`` (22, k) the parameters in :data:`FOOT_VALVE_PARAMS` order.
+    (:func:`foot_valve_flows_scalar` per instance) of flattened arrays:
+    ``pp``, ``ps``, ``pedal`` (k,) primary and secondary cavity pressures and
+    pedal; ``P``, ``T`` (5, k) at the ports primary_supply, secondary_supply,
+    primary_delivery, secondary_delivery, exhaust; ``Q`` (22, k) the
+    parameters in :data:`FOOT_VALVE_PARAMS` order.
     Writes ``out`` (8, k): m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2."""
     for i in range(pp.size):
-        p_atm, stroke, k_grad, free, lift_ex, f0p = Q[0, i], Q[1, i], Q[2, i], Q[3, i], Q[4, i], Q[5, i]
-        kp, a_p, k1, fv0, kv, gap = Q[6, i], Q[7, i], Q[8, i], Q[9, i], Q[10, i], Q[11, i]
-        a_relay, a_sec, f0s, ks, cd = Q[12, i], Q[13, i], Q[14, i], Q[15, i], Q[16, i]
-        d_in, a_inp, d_ex, a_exp, b = Q[17, i], Q[18, i], Q[19, i], Q[20, i], Q[21, i]
-        g1 = pp[i] - p_atm
-        g2 = ps[i] - p_atm
-        f1 = k_grad * (pedal[i] * stroke - free - lift_ex) - f0p - kp * lift_ex - a_p * g1
-        h1 = _clip(-f1 / k1, 0.0, lift_ex)
-        y1_free = (f1 - fv0) / (k1 + kv)
-        y1_free = y1_free if y1_free > 0.0 else 0.0
-        y1 = y1_free if y1_free < gap else gap
-        push = (k1 + kv) * (y1_free - y1)
-        f2 = a_relay * g1 + push - a_sec * g2 - f0s - ks * lift_ex
-        h2 = _clip(-f2 / ks, 0.0, lift_ex)
-        y2 = (f2 - fv0) / (ks + kv)
-        y2 = y2 if y2 > 0.0 else 0.0
-        areas = (cd * _seat(y1, d_in, a_inp), cd * _seat(h1, d_ex, a_exp),
-                 cd * _seat(y2, d_in, a_inp), cd * _seat(h2, d_ex, a_exp))
-        for k in range(2):
-            sup, dl = k, 2 + k
-            m, h = _seat_flow(P[sup, i], T[sup, i], P[dl, i], T[dl, i], areas[2 * k], b)
-            out[4 * k, i], out[4 * k + 1, i] = m, h
-            m, h = _seat_flow(P[dl, i], T[dl, i], P[4, i], T[4, i], areas[2 * k + 1], b)
-            out[4 * k + 2, i], out[4 * k + 3, i] = m, h
+        r = foot_valve_flows_scalar(pp[i], ps[i], pedal[i], P[0, i], T[0, i], P[1, i], T[1, i], P[2, i], T[2, i],
+                                    P[3, i], T[3, i], P[4, i], T[4, i], Q, i)
+        for k in range(8):
+            out[k, i] = r[k]
 
 
 FOOT_VALVE_PARAMS = ("p_atm", "plunger_stroke", "graduating_rate", "free_travel", "exhaust_lift",

@@ -296,6 +296,14 @@ class FootValve(Component):
 
     # ------------------------------------------------------------- kernels
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel (:mod:`components._compiled_valves`, any
+        ``thermal``) of this class or a subclass with the same equations, or None."""
+        from . import _compiled_valves
+
+        return _compiled_valves.foot_valve(g)
+
+    @classmethod
     def prepare(cls, g):
         q = g.p
         q["secondary_preload"] = _secondary_preload(q)

@@ -307,6 +307,14 @@ class RelayValve(Component):
 
     # ------------------------------------------------------------- kernels
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel (:mod:`components._compiled_valves`, any
+        ``thermal``) of this class or a subclass with the same equations, or None."""
+        from . import _compiled_valves
+
+        return _compiled_valves.relay_valve(g)
+
+    @classmethod
     def prepare(cls, g):
         q = g.p
         q["spring_preload"] = derived_preload(q)
