@@ -163,8 +163,8 @@ def derivatives(kind, X, U, Q, P, T, M, H, D):
 
 # ----------------------------------------------------------------- per-class specs
 _RELAY_NAMES = ("cavities", "_extra_states", "_dome", "_cavity_state", "_compute_cavity_state", "_seats",
-                "_compute_seats", "_relay_flows", "_piston_rates", "_write_cavities", "Params")
-_FOOT_NAMES = ("_CAV", "_PORTS", "_OUT", "_sections", "_flows", "_all_flows", "_flows_compiled", "Params")
+                "_compute_seats", "_relay_flows", "_piston_rates", "_write_cavities")
+_FOOT_NAMES = ("_CAV", "_PORTS", "_OUT", "_sections", "_flows", "_all_flows", "_flows_compiled")
 
 
 def same_equations(cls, base, names):

@@ -294,3 +294,38 @@ def test_options_not_compiled_return_none():
         assert Tagged.compiled(g) is None
     finally:
         g.branch = None
+
+
+def test_scalar_helpers_match_numpy_references():
+    """The scalar bodies in components._fast equal the numpy helpers of
+    components._piston: poppet_contact across no contact, the lapped band
+    (0 <= k_c delta <= F_v0: force k_c delta, lift 0) and lifted
+    (F = F_v0 + k_v y); cavity_temperature for the three thermal models,
+    including the adiabatic clip to [1, 1e4] K and the isentropic 1 Pa floor
+    (non-physical trial states)."""
+    from components._fast import cavity_temperature_scalar, poppet_contact_scalar
+    from components._piston import cavity_temperature, poppet_contact
+
+    rng = np.random.default_rng(612)
+    kc, fv, kv = 1e6, 20.0, 5e3
+    delta = np.concatenate([rng.uniform(-1e-3, 0.0, 20), rng.uniform(0.0, fv / kc, 20), rng.uniform(fv / kc, 3e-3, 20),
+                            [0.0, fv / kc]])
+    F, y = poppet_contact(delta, kc, fv, kv)
+    got = np.array([poppet_contact_scalar(d, kc, fv, kv) for d in delta])
+    np.testing.assert_array_equal(got[:, 0], F)
+    np.testing.assert_array_equal(got[:, 1], y)
+    lapped = (delta >= 0.0) & (kc * delta <= fv)
+    assert np.all(y[lapped] == 0.0) and np.allclose(F[lapped], kc * delta[lapped], rtol=1e-15)
+    lifted = kc * delta > fv
+    np.testing.assert_allclose(F[lifted], fv + kv * y[lifted], rtol=1e-12)
+    p = np.concatenate([rng.uniform(5e4, 1.2e6, 30), [-5e3, 0.0, 0.5]])
+    m = np.concatenate([rng.uniform(1e-6, 1e-3, 30), [1e-5, 1e-5, 1e-5]])
+    m[:3] = [1e-12, 0.0, 1e3]  # T far above 1e4 K, m at the floor, T below 1 K
+    V = rng.uniform(1e-5, 1e-3, p.size)
+    for code, mode in enumerate(THERMALS):
+        ref = cavity_temperature(mode, p, m, V, 101325.0, 293.15)
+        got = np.array([cavity_temperature_scalar(float(code), p[k], m[k], V[k], 101325.0, 293.15)
+                        for k in range(p.size)])
+        np.testing.assert_array_equal(got, ref)
+    Ta = cavity_temperature("adiabatic", p, m, V, 101325.0, 293.15)
+    assert Ta[0] == 1e4 and Ta[1] == 1e4 and Ta[2] == 1.0
