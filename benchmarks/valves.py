@@ -94,7 +94,8 @@ def main(argv=None):
         walls[label] = statistics.median(ts)
         finals[label] = float(res["ch_rear_l.p"][-1])
     rows = [("states", asm.n_states, ""), ("rhs call, numpy kernels", f"{numpy_us:.1f}", "us"),
-            ("rhs call, compiled", f"{compiled_us:.2f}", "us"), ("speed-up of one rhs call", f"{numpy_us / compiled_us:.0f}", "x"),
+            ("rhs call, compiled", f"{compiled_us:.2f}", "us"),
+            ("speed-up of one rhs call", f"{numpy_us / compiled_us:.0f}", "x"),
             ("max relative difference compiled / numpy", f"{rel:.1e}", "")]
     rows += [(f"1 s full application, {k}", f"{v:.3f}", f"s (rear chamber {finals[k] / 1e3:.1f} kPa)")
              for k, v in walls.items()]

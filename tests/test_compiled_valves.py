@@ -28,7 +28,7 @@ import pytest
 
 import netsim
 from components import Atmosphere, BrakeChamber, FootValve, Orifice, Reservoir, Supply
-from components._compiled_valves import FOOT_VALVE, RELAY_VALVE, same_equations
+from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE, same_equations
 from components.relay_valve import RelayValve
 
 P_ATM = 101325.0
@@ -120,7 +120,8 @@ def _random_state(asm, rng):
 def _volume(c, cav, pos):
     p = c.params
     if isinstance(c, RelayValve):
-        return {"control": p.control_volume + p.piston_area * pos, "delivery": p.delivery_volume - p.piston_area * pos}[cav]
+        sign = 1.0 if cav == "control" else -1.0
+        return getattr(p, f"{cav}_volume") + sign * p.piston_area * pos
     if isinstance(c, FootValve):
         return getattr(p, f"{cav}_volume")
     if isinstance(c, BrakeChamber):
@@ -254,10 +255,8 @@ def test_options_not_compiled_return_none():
         """Only a docstring: the same equations."""
 
     for cls in (TrailerRelayModulator, Dome, Seats, Extra):
-        assert not same_equations(cls, RelayValve, __import__("components._compiled_valves").
-                                  _compiled_valves._RELAY_NAMES)
-    assert not same_equations(Sections, FootValve, __import__("components._compiled_valves").
-                              _compiled_valves._FOOT_NAMES)
+        assert not same_equations(cls, RelayValve, _RELAY_NAMES)
+    assert not same_equations(Sections, FootValve, _FOOT_NAMES)
     net = netsim.Network("sub")
     net.add(Supply("tank", pressure=P_TANK))
     net.add(Atmosphere("atm"))

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import netsim
-from components import Atmosphere, FootValve, Orifice, Reservoir
+from components import Atmosphere, Orifice, Reservoir
 from layouts import seed_rig
 from netsim.gas import GAMMA as G
 from netsim.gas import R_AIR as R
@@ -81,16 +81,12 @@ def test_abs_cycling_matches_cvode():
 def test_rosenbrock_errors():
     """A network with a component outside the compiled set, and a continuous
     (ramp) input, are refused with a message naming the reason."""
-    net = netsim.Network("fv")
-    net.add(FootValve("fv"))
-    for port in ("primary_supply", "secondary_supply", "exhaust"):
-        net.add(Atmosphere(f"a_{port}"))
-        net.connect(f"fv.{port}", f"a_{port}.port")
-    for port in ("primary_delivery", "secondary_delivery"):
-        net.add(Orifice(f"o_{port}", area=1e-6))
-        net.add(Atmosphere(f"b_{port}"))
-        net.connect(f"fv.{port}", f"o_{port}.a")
-        net.connect(f"o_{port}.b", f"b_{port}.port")
+    net = netsim.Network("jobson")  # a Jobson-discharge orifice has no compiled kernel
+    net.add(Reservoir("tank", volume=1e-3, pressure=5e5))
+    net.add(Orifice("o", area=1e-6, discharge="jobson"))
+    net.add(Atmosphere("atm"))
+    net.connect("tank.port", "o.a")
+    net.connect("o.b", "atm.port")
     with pytest.raises(netsim.InputError, match="compiled kernels"):
         net.simulate(t_end=0.01, method="Rosenbrock23")
     rig = seed_rig.build()
