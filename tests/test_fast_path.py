@@ -226,17 +226,17 @@ def test_compiled_rhs_matches_numpy_kernels(net):
 
 
 def test_compiled_rhs_only_for_compiled_types():
-    """A network with any group outside the compiled set (a line, a valve, a
-    Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
+    """A network with any group outside the compiled set (the trailer's relay
+    modulator, a Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
     compiled kernel of their parent when they redefine an equation; a
     subclass that only adds tags (layouts.trailer.TestReservoir) keeps it."""
     import netsim
     from components import Atmosphere, Orifice, Reservoir
 
     asm = bobtail.build().assemble()
-    assert asm._compiled_rhs() is None
+    assert asm._compiled_rhs() is not None  # every bobtail component has a compiled kernel
     asm = trailer.build().assemble()
-    assert asm._compiled_rhs() is None
+    assert asm._compiled_rhs() is None  # its TrailerRelayModulator has not
     net = netsim.Network("jobson")
     net.add(Reservoir("tank", volume=1e-3, pressure=5e5))
     net.add(Orifice("o", area=1e-6, discharge="jobson"))
