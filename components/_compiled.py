@@ -57,18 +57,23 @@ _KERNEL_METHODS = ("prepare", "node_state", "port_flows", "derivatives", "state_
                    "initial_state", "check", "_T", "cavities", "_extra_states")
 
 
-def same_kernels(cls, base):
+def same_kernels(cls, base, helpers=()):
     """True if ``cls`` is ``base`` or a subclass that redefines none of the
-    methods its equations come from (e.g. a Reservoir subclass that only adds
-    tags): only then may it use ``base``'s compiled kernel."""
+    methods its equations come from: the engine's kernel methods and
+    ``base``'s own private ``helpers`` (e.g. ``RelayValve._dome``,
+    ``Line.friction``); e.g. a Reservoir subclass that only adds tags. Only
+    then may it use ``base``'s compiled kernel."""
     if not (isinstance(cls, type) and issubclass(cls, base)):
         return False
+    names = _KERNEL_METHODS + tuple(helpers) + ("compiled",)
     for k in cls.__mro__:
         if k is base:
             return True
-        if any(m in k.__dict__ for m in _KERNEL_METHODS) or "compiled" in k.__dict__:
+        if any(m in k.__dict__ for m in names):
             return False
     return False
+
+
 _MODES = {"isothermal": 0.0, "isentropic": 1.0, "adiabatic": 2.0}
 
 

@@ -219,12 +219,9 @@ equations and no compiled kernel."""
 
 
 def same_kernels(cls, base):
-    """:func:`components._compiled.same_kernels`, and ``cls`` redefines none
-    of ``base``'s private kernel helpers (:data:`_HELPERS`) either."""
-    if not _backend().same_kernels(cls, base):
-        return False
-    below = cls.__mro__[:cls.__mro__.index(base)]  # the subclasses between cls and base
-    return not any(m in k.__dict__ for k in below for m in _HELPERS[base.__name__])
+    """:func:`components._compiled.same_kernels` with ``base``'s private
+    kernel helpers (:data:`_HELPERS`)."""
+    return _backend().same_kernels(cls, base, _HELPERS[base.__name__])
 
 
 def _rows(g, names):

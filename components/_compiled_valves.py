@@ -21,7 +21,7 @@ component                 kind   compiled when
 Only the ``branch=None`` equations (the engine keeps linearization branches
 on the numpy kernels), and only for the exact classes or subclasses that
 redefine none of the methods and attributes the equations come from
-(:func:`same_equations`): e.g. :class:`components.TrailerRelayModulator`
+(:func:`components._compiled.same_kernels` with :data:`_RELAY_NAMES`, :data:`_FOOT_NAMES`): e.g. :class:`components.TrailerRelayModulator`
 (a third cavity, the dome) keeps the numpy kernels.
 
 The equations are the numpy kernels' (:class:`components.relay_valve.RelayValve`,
@@ -167,22 +167,6 @@ _RELAY_NAMES = ("cavities", "_extra_states", "_dome", "_cavity_state", "_compute
 _FOOT_NAMES = ("_CAV", "_PORTS", "_OUT", "_sections", "_flows", "_all_flows", "_flows_compiled")
 
 
-def same_equations(cls, base, names):
-    """True if ``cls`` may use ``base``'s compiled kernel:
-    :func:`components._compiled.same_kernels` (no redefined kernel method),
-    and no class between ``cls`` and ``base`` redefines any of ``names`` (the
-    private methods and attributes ``base``'s equations also come from, e.g.
-    RelayValve's ``_dome`` or ``_compute_seats``)."""
-    if not _c.same_kernels(cls, base):
-        return False
-    for k in cls.__mro__:
-        if k is base:
-            return True
-        if any(m in k.__dict__ for m in names):
-            return False
-    return False
-
-
 def _q(g, names, mode):
     return _c._q(g, names, mode)
 
@@ -191,7 +175,7 @@ def relay_valve(g):
     """``(components._compiled, RELAY_VALVE, Q)`` for a RelayValve group, or None."""
     from .relay_valve import RelayValve
 
-    if g.branch or not same_equations(g.cls, RelayValve, _RELAY_NAMES):
+    if g.branch or not _c.same_kernels(g.cls, RelayValve, _RELAY_NAMES):
         return None
     return _c, RELAY_VALVE, _q(g, RELAY_VALVE_PARAMS, g.opt.thermal)
 
@@ -200,7 +184,7 @@ def foot_valve(g):
     """``(components._compiled, FOOT_VALVE, Q)`` for a FootValve group, or None."""
     from .foot_valve import FootValve
 
-    if g.branch or not same_equations(g.cls, FootValve, _FOOT_NAMES):
+    if g.branch or not _c.same_kernels(g.cls, FootValve, _FOOT_NAMES):
         return None
     Q = _q(g, FOOT_VALVE_PARAMS + _FV_EXTRA, g.opt.thermal)
     assert Q.shape[0] == _FV_MODE + 1

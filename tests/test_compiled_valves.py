@@ -28,7 +28,8 @@ import pytest
 
 import netsim
 from components import Atmosphere, BrakeChamber, FootValve, Orifice, Reservoir, Supply
-from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE, same_equations
+from components._compiled import same_kernels
+from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE
 from components.relay_valve import RelayValve
 
 P_ATM = 101325.0
@@ -255,8 +256,8 @@ def test_options_not_compiled_return_none():
         """Only a docstring: the same equations."""
 
     for cls in (TrailerRelayModulator, Dome, Seats, Extra):
-        assert not same_equations(cls, RelayValve, _RELAY_NAMES)
-    assert not same_equations(Sections, FootValve, _FOOT_NAMES)
+        assert not same_kernels(cls, RelayValve, _RELAY_NAMES)
+    assert not same_kernels(Sections, FootValve, _FOOT_NAMES)
     net = netsim.Network("sub")
     net.add(Supply("tank", pressure=P_TANK))
     net.add(Atmosphere("atm"))
