@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -24,8 +24,12 @@ bench: $(STAMP)  ## benchmarks (print tables and JSON; issue 6 targets, see benc
 	cd benchmarks && ../$(BIN)/python chain_reference.py
 	$(BIN)/python benchmarks/bobtail.py
 	$(BIN)/python benchmarks/compiled_flow.py
+	$(BIN)/python benchmarks/valves.py
 	$(BIN)/python benchmarks/abs_cycling.py
 	$(BIN)/python benchmarks/sweep.py
 
 clean:
 	rm -rf $(VENV) out
+
+clean-cache:  ## drop numba's on-disk cache (after editing a compiled kernel module)
+	find components netsim -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -1,15 +1,16 @@
-"""Compiled whole-network right-hand side for networks of the basic components.
+"""Compiled whole-network right-hand side, Jacobian and integrators.
 
 When every kernel group of a network is one of the component types below
 (with the options listed), :class:`netsim.assembly.Assembly` evaluates the
 single-point right-hand side (the one the integrator calls) with ONE call of
 the numba function :func:`rhs` instead of the numpy kernels: the component
 equations are the same, written per instance as scalar code (the gas
-functions are the scalar bodies of :mod:`netsim._fast`, the chamber's
-push-rod force is :func:`components._fast.chamber_acceleration_scalar`), in
-the same order of operations, so the result equals the numpy kernels' to
-rounding (``tests/test_fast_path.py``). Batched evaluations (colored
-Jacobians, stored outputs, linearizations) stay on the numpy kernels.
+functions are the scalar bodies of :mod:`netsim._fast`, the components'
+helpers those of :mod:`components._fast`), in the same order of
+operations, so the result equals the numpy kernels' to rounding
+(``tests/test_fast_path.py``, ``tests/test_compiled_flow.py``,
+``tests/test_compiled_valves.py``). Stored outputs and linearizations stay
+on the numpy kernels.
 
 ========================  =====  ==============================================
 component                 kind   compiled when
@@ -20,7 +21,19 @@ component                 kind   compiled when
 ``Orifice``               3      ``discharge="constant"``
 ``Modulator``             4      always (three-state)
 ``BrakeChamber``          5      any ``thermal``
+``Line``                  6      ``model="lumped"`` (:mod:`._compiled_flow`)
+``CheckValve``            7      always (:mod:`._compiled_flow`)
+``QuickReleaseValve``     8      always (:mod:`._compiled_flow`)
+``SolenoidModulator``     9      always (:mod:`._compiled_flow`)
+``RelayValve``            10     any ``thermal`` (:mod:`._compiled_valves`)
+``FootValve``             11     any ``thermal`` (:mod:`._compiled_valves`)
 ========================  =====  ==============================================
+
+Subclasses use their base's kernel only if they redefine none of the
+methods its equations come from (:func:`same_kernels`); groups on a
+linearization branch (``g.branch``) and networks with signal links run on
+the numpy kernels. So do the layouts with a ``TrailerRelayModulator`` or a
+lowpass line.
 
 The protocol (``netsim.assembly``): a component class's ``compiled(g)``
 returns ``(backend, kind, Q)`` with this module as ``backend``, the kind
@@ -29,7 +42,17 @@ the kernel reads them, or ``None`` when the group's options are not
 compiled; the engine then calls :func:`make_rhs` with the layout table.
 :func:`rhs` is compiled once and cached on disk (``cache=True``); it does
 not depend on the network, which is data (the table), so a new circuit or a
-new parameter variant costs no compilation.
+new parameter variant costs no compilation (the first compilation, with an
+empty cache, takes about 30 s). Numba's cache does not see edits in the
+other modules a cached function calls: after editing
+:mod:`._compiled_flow`, :mod:`._compiled_valves` or :mod:`._fast`, delete
+the ``*.nbi`` / ``*.nbc`` files in ``components/__pycache__`` and
+``netsim/__pycache__`` (``make clean-cache``).
+
+On the same layout the module also provides the colored finite-difference
+Jacobian (:func:`colored_jacobian`, :func:`make_jacobian`), the CVODE
+callback (:func:`rhs_permuted`) and two integrators that run whole segments
+without Python: :func:`rosenbrock23` and :func:`ndf`.
 """
 
 from __future__ import annotations
@@ -78,7 +101,7 @@ _MODES = {"isothermal": 0.0, "isentropic": 1.0, "adiabatic": 2.0}
 
 
 # ----------------------------------------------------------------- scalar physics
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _orifice_flow(p1, T1, p2, T2, cda, b_lam):
     """netsim.gas.orifice_flow for one orifice: (mdot, H) from 1 to 2."""
     Tu = upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
@@ -86,7 +109,7 @@ def _orifice_flow(p1, T1, p2, T2, cda, b_lam):
     return m, CP_AIR * Tu * m
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _pressure_rate(mode, p, T, V, dVdt, mdot, H):
     """netsim.gas.volume_pressure_rate (mode 0 isothermal, 1 isentropic, 2 adiabatic)."""
     if mode == 2.0:
@@ -96,7 +119,7 @@ def _pressure_rate(mode, p, T, V, dVdt, mdot, H):
     return (R_AIR * T * mdot - p * dVdt) / V
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _temperature(mode, p, m, V, p0, T0):
     """Reservoir._T / BrakeChamber._T."""
     if mode == 0.0:
@@ -110,7 +133,7 @@ def _temperature(mode, p, m, V, p0, T0):
 # X (n_states, n), U (n_inputs, n), Q (n_params, n); P, T, M, H (n_ports, n) in
 # the component's port order (for node_state: its volume ports only; for
 # port_flows' outputs: its flow ports only); D (n_states, n).
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _node(kind, X, U, Q, P, T):
     if kind >= FIRST_VALVE_KIND:
         _cv.node(kind, X, U, Q, P, T)
@@ -140,7 +163,7 @@ def _node(kind, X, U, Q, P, T):
             T[0, i] = _temperature(mode, X[0, i], m, V, Q[15, i], Q[16, i])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _flows(kind, X, U, Q, P, T, M, H):
     if kind >= FIRST_VALVE_KIND:
         _cv.flows(kind, X, U, Q, P, T, M, H)
@@ -165,7 +188,7 @@ def _flows(kind, X, U, Q, P, T, M, H):
             H[0, i], H[1, i], H[2, i] = h1, h2 - h1, -h2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _derivatives(kind, X, U, Q, P, T, M, H, D):
     if kind >= FIRST_VALVE_KIND:
         _cv.derivatives(kind, X, U, Q, P, T, M, H, D)
@@ -196,7 +219,7 @@ def _derivatives(kind, X, U, Q, P, T, M, H, D):
                 Q[6, i], Q[3, i], Q[7, i], Q[12, i], Q[13, i])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _mat(a, off, rows, n):
     """``a[off : off + rows n]`` as a (rows, n) view (no copy)."""
     return a[off: off + rows * n].reshape((rows, n))
@@ -206,7 +229,7 @@ def _mat(a, off, rows, n):
 _KIND, _SO, _NS, _N, _UO, _NU, _VLO, _NVOL, _PLO, _NP, _FLO, _NF, _PKO, _QO, _NQ = range(15)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
     """dx/dt of the whole network at one point (writes ``dx``)."""
     G = tab.shape[0]
@@ -289,7 +312,7 @@ def _layout_arrays(tab, port_is_flow, q, gather, flow_nodes):
             c(flow_nodes, dtype=i8))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
     """:func:`rhs` on states held in the order ``perm`` (an integrator's
     banded ordering): ``x = y[inv]``, ``yp = dx[perm]``, without temporaries.
@@ -394,7 +417,7 @@ that the factorized iteration matrix can be reused (with an unchanged Jacobian).
 _SQRT_EPS = 1.4901161193847656e-08
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
                      gather, flow_nodes, n_nodes):
     """Finite-difference Jacobian on the sparsity pattern ``(indptr,
@@ -415,7 +438,7 @@ def colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, va
                 vals[z] = (Fj[r] - F0[r]) / dj
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _band_lu(A, piv, kl, ku):
     """In-place LU factorization with partial pivoting of a band matrix held
     in dense storage ``A`` (lower bandwidth ``kl``, upper ``ku``; the fill of
@@ -449,7 +472,7 @@ def _band_lu(A, piv, kl, ku):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _band_solve(A, piv, kl, ku, b):
     """Solve with the factors of :func:`_band_lu` (``b`` overwritten)."""
     n = A.shape[0]
@@ -468,7 +491,7 @@ def _band_solve(A, piv, kl, ku, b):
         b[i] = s / A[i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku):
     """``W = I - c J`` (J's nonzeros ``vals`` on the CSC pattern, placed in
     the permuted order ``inv``), factorized by :func:`_band_lu`."""
@@ -484,7 +507,7 @@ def _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku):
     return _band_lu(W, piv, kl, ku)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _solve_perm(A, piv, kl, ku, perm, rhs_vec, out, work):
     """``out = W^-1 rhs_vec`` with W factorized in the permuted order ``perm``."""
     n = perm.size
@@ -495,7 +518,7 @@ def _solve_perm(A, piv, kl, ku, perm, rhs_vec, out, work):
         out[perm[a]] = work[a]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes,
                  n_nodes, max_steps, jac_reuse, indptr, indices, color_ptr, color_cols, perm, kl, ku, h_keep):
     """One segment of the stiff Rosenbrock 2(3) method of Shampine and Reichelt
@@ -686,7 +709,7 @@ NDF_MAX_ORDER = 5
 _NEWTON_MAXITER = 4
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _ndf_R(order, factor):
     """The matrix that changes the difference array for a step-size ratio ``factor``."""
     M = np.zeros((order + 1, order + 1))
@@ -701,7 +724,7 @@ def _ndf_R(order, factor):
     return M
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _ndf_change_D(D, order, factor, tmp):
     """``D[:order+1] = (R(factor) U)^T D[:order+1]`` (scipy's ``change_D``)."""
     RU = _ndf_R(order, factor) @ _ndf_R(order, 1.0)
@@ -716,7 +739,7 @@ def _ndf_change_D(D, order, factor, tmp):
         D[i, :] = tmp[i, :]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _wrms(v, w):
     s = 0.0
     for i in range(v.size):
@@ -724,7 +747,7 @@ def _wrms(v, w):
     return math.sqrt(s / v.size)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, n_nodes,
         max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku):
     """One segment of the variable-order (1-5) numerical differentiation

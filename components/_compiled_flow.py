@@ -48,7 +48,7 @@ FIRST_KIND = 6
 _LV = 15  # first row of V
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _line_T(Q, i, p):
     """Line._compute_nodes for one node: T0 (isentropic from max(p, floor)) or T0."""
     if Q[_LISENTROPIC, i] != 0.0:
@@ -57,7 +57,7 @@ def _line_T(Q, i, p):
     return Q[_LT0, i]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _line_node(X, Q, P, T):
     for i in range(P.shape[1]):
         N = int(Q[_LN, i])
@@ -71,7 +71,7 @@ def _line_node(X, Q, P, T):
             T[j, i] = _line_T(Q, i, X[N - 1, i])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _line_flows(X, Q, T, M, H):
     """Line.port_flows (lumped): the end faces' flows, upwind enthalpy."""
     for i in range(M.shape[1]):
@@ -89,7 +89,7 @@ def _line_flows(X, Q, T, M, H):
             H[j, i] = -CP_AIR * (_line_T(Q, i, X[N - 1, i]) if mb >= 0.0 else T[1, i]) * mb
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _line_derivatives(X, Q, P, T, M, D):
     n = X.shape[1]
     if n == 0:
@@ -114,7 +114,7 @@ def _line_derivatives(X, Q, P, T, M, D):
 
 
 # ----------------------------------------------------------------- valves (kinds 7-9)
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _check_valve_flows(Q, P, T, M, H):
     """CheckValve.port_flows; Q rows crack_pressure, band, cd, area, b_lam."""
     for i in range(M.shape[1]):
@@ -127,7 +127,7 @@ def _check_valve_flows(Q, P, T, M, H):
         H[0, i], H[1, i] = h, -h
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _quick_release_flows(Q, P, T, M, H):
     """QuickReleaseValve.port_flows; Q rows apply_differential, release_differential,
     band, cd, apply_area, exhaust_area, b_lam."""
@@ -146,7 +146,7 @@ def _quick_release_flows(Q, P, T, M, H):
         H[0, i], H[1, i], H[2, i] = h_a, h_e - h_a, -h_e
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _solenoid_flows(X, Q, P, T, M, H):
     """SolenoidModulator.port_flows; Q rows supply_area, exhaust_area, cd, b_lam, lag, mode."""
     for i in range(M.shape[1]):
@@ -158,7 +158,7 @@ def _solenoid_flows(X, Q, P, T, M, H):
         H[0, i], H[1, i], H[2, i] = h1, h2 - h1, -h2
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _solenoid_derivatives(X, U, Q, D):
     """SolenoidModulator.derivatives: first-order lags towards the solenoid
     targets (components._piston.solenoid_targets; mode 1 = exhaust alone closes
@@ -174,13 +174,13 @@ def _solenoid_derivatives(X, U, Q, D):
 
 
 # ----------------------------------------------------------------- dispatch
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def node(kind, X, U, Q, P, T):
     if kind == LINE:
         _line_node(X, Q, P, T)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def flows(kind, X, U, Q, P, T, M, H):
     if kind == LINE:
         _line_flows(X, Q, T, M, H)
@@ -192,7 +192,7 @@ def flows(kind, X, U, Q, P, T, M, H):
         _solenoid_flows(X, Q, P, T, M, H)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def derivatives(kind, X, U, Q, P, T, M, H, D):
     if kind == LINE:
         _line_derivatives(X, Q, P, T, M, D)

@@ -53,7 +53,7 @@ _FV_MODE = _FV_V1 + len(_FV_EXTRA)
 
 
 # ----------------------------------------------------------------- relay valve
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _relay_areas(pos, Q, i):
     """Poppet force [N] and effective inlet and exhaust areas [m^2]
     (RelayValve._compute_seats, branch None)."""
@@ -65,7 +65,7 @@ def _relay_areas(pos, Q, i):
     return f_pop, a_in, a_ex
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _relay_flows(X, Q, P, T, i, k):
     """Inlet (supply -> delivery) and exhaust (delivery -> exhaust) flows; ``k``
     the offset of x, v behind the cavity masses (2 adiabatic, else 0)."""
@@ -81,7 +81,7 @@ def _relay_flows(X, Q, P, T, i, k):
 # states p_control, p_delivery, [m_control, m_delivery,] x, v.
 # FootValve ports: primary_supply (flow), primary_delivery (volume), secondary_supply (flow),
 # secondary_delivery (volume), exhaust (flow); states p_primary, p_secondary, [m_primary, m_secondary].
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def node(kind, X, U, Q, P, T):
     n = P.shape[1]
     for i in range(n):
@@ -104,13 +104,13 @@ def node(kind, X, U, Q, P, T):
                                                     Q[_FV_V1 + 3, i])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _foot_flows(X, U, Q, P, T, i):
     return foot_valve_flows_scalar(X[0, i], X[1, i], U[0, i], P[0, i], T[0, i], P[2, i], T[2, i], P[1, i], T[1, i],
                                    P[3, i], T[3, i], P[4, i], T[4, i], Q, i)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def flows(kind, X, U, Q, P, T, M, H):
     n = P.shape[1]
     for i in range(n):
@@ -125,7 +125,7 @@ def flows(kind, X, U, Q, P, T, M, H):
             H[0, i], H[1, i], H[2, i] = h_in1, h_in2, -(h_ex1 + h_ex2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def derivatives(kind, X, U, Q, P, T, M, H, D):
     n = X.shape[1]
     for i in range(n):

@@ -32,7 +32,7 @@ def _sig(n):
     return [_F8 + ", ".join(["float64"] * n) + ")"]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _karnopp(F, v, mass, coulomb, stick_velocity, stick_time):
     if v != v or F != F:
         return math.nan
@@ -50,7 +50,7 @@ def _karnopp(F, v, mass, coulomb, stick_velocity, stick_time):
     return 0.0 * coulomb
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _stop(x, v, lo, hi, stiffness, damping):
     if x != x or v != v:
         return math.nan
@@ -80,7 +80,7 @@ def stop_force(x, v, lo, hi, stiffness, damping):
     return _stop(x, v, lo, hi, stiffness, damping)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _seat(lift, diameter, cap):
     if lift != lift:
         return math.nan
@@ -94,7 +94,7 @@ def seat_area(lift, diameter, cap):
     return _seat(lift, diameter, cap)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _smooth_opening(dp, crack, band):
     xi = (dp - crack) / band
     if xi != xi:
@@ -112,7 +112,7 @@ def smooth_opening(dp, crack, band):
     return _smooth_opening(dp, crack, band)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def chamber_acceleration_scalar(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous,
                                 mass, coulomb, stick_velocity, stick_time):
     """Scalar body of :func:`chamber_acceleration` (for compiled kernels)."""
@@ -151,7 +151,7 @@ smooth_opening = _plain(smooth_opening)
 chamber_acceleration = _plain(chamber_acceleration)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def line_rates1(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot, f0, f1, damped, turbulent,
                 p_floor, blasius_cross, out):
     """Derivatives of ONE lumped line (:meth:`components.line.Line.derivatives`),
@@ -188,11 +188,13 @@ def line_rates1(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot
         fr = r_lam[k] * mdot / rho
         if turbulent:
             re = abs(mdot) * re_per_mdot
-            fr = fr * math.sqrt(1.0 + (re ** 0.75 / blasius_cross) ** 2)
+            sr = math.sqrt(re)
+            r34 = sr * math.sqrt(sr)  # re ** 0.75 (two square roots cost less than a pow)
+            fr = fr * math.sqrt(1.0 + (r34 / blasius_cross) ** 2)
         out[N + k] = A_ell[k] * (ql - qr - fr)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot, f0, f1, damped, turbulent,
                p_floor, blasius_cross, out):
     """Derivatives of the lumped line ladder (:meth:`components.line.Line.derivatives`),
@@ -212,7 +214,7 @@ def line_rates(p, T, F, Pa, Pb, Ta, Tb, kR, V, tau_d, A_ell, r_lam, re_per_mdot,
                         out[b, i])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _seat_flow(p1, T1, p2, T2, cda, b_lam):
     """netsim.gas.orifice_flow for one seat: (mdot, H) from 1 to 2."""
     Tu = upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
@@ -220,12 +222,12 @@ def _seat_flow(p1, T1, p2, T2, cda, b_lam):
     return m, _CP * Tu * m
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _clip(v, lo, hi):
     return lo if v < lo else (hi if v > hi else v)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def poppet_contact_scalar(delta, seat_stiffness, preload, rate):
     """Scalar body of :func:`components._piston.poppet_contact`: (force [N], inlet lift [m])
     of a seated poppet pushed by a piston ``delta`` [m] beyond first contact."""
@@ -235,7 +237,7 @@ def poppet_contact_scalar(delta, seat_stiffness, preload, rate):
     return seat_stiffness * (d - lift), lift
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def cavity_temperature_scalar(mode, p, m, V, p0, T0):
     """Scalar body of :func:`components._piston.cavity_temperature` [K], with the
     thermal model as a number: 0 isothermal, 1 isentropic, 2 adiabatic
@@ -247,7 +249,7 @@ def cavity_temperature_scalar(mode, p, m, V, p0, T0):
     return _clip(p * V / ((1e-300 if m < 1e-300 else m) * _R), 1.0, 1e4)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def foot_valve_flows_scalar(pp, ps, pedal, p_s1, T_s1, p_s2, T_s2, p_d1, T_d1, p_d2, T_d2, p_ex, T_ex, Q, i):
     """Seat flows of one :class:`components.foot_valve.FootValve` instance
     (``_sections`` then ``_flows``, in their order of operations): ``pp``,
@@ -282,7 +284,7 @@ def foot_valve_flows_scalar(pp, ps, pedal, p_s1, T_s1, p_s2, T_s2, p_d1, T_d1, p
     return m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def foot_valve_flows(pp, ps, pedal, P, T, Q, out):
     """Seat flows of :class:`components.foot_valve.FootValve`
     (:func:`foot_valve_flows_scalar` per instance) of flattened arrays:

@@ -23,7 +23,7 @@ _E2 = (_G + 1.0) / _G
 _K = _G / (_G - 1.0)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _fsub(r):
     if r <= 0.0:
         return 0.0
@@ -33,7 +33,7 @@ def _fsub(r):
     return math.sqrt(v) if v > 0.0 else 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def orifice_mass_flow_scalar(p1, T1, p2, T2, cda, b_lam):
     """Bidirectional orifice mass flow from side 1 to side 2 [kg/s]."""
     if p1 >= p2:
@@ -62,7 +62,7 @@ def orifice_mass_flow(p1, T1, p2, T2, cda, b_lam):
     return orifice_mass_flow_scalar(p1, T1, p2, T2, cda, b_lam)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def isentropic_temperature_scalar(p, p0, T0):
     """T0 (max(p, 1 Pa)/p0)^((gamma-1)/gamma) [K] (the floor keeps T > 0 for trial states)."""
     return T0 * ((p if p > 1.0 else 1.0) / p0) ** ((_G - 1.0) / _G)
@@ -74,7 +74,7 @@ def isentropic_temperature(p, p0, T0):
     return isentropic_temperature_scalar(p, p0, T0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def upstream_temperature_scalar(p1, T1, p2, T2, b_lam):
     """Upstream temperature blended across zero pressure difference: T1 beyond
     the laminar band for flow 1 -> 2, T2 for 2 -> 1, a C1 smoothstep between."""
