@@ -706,6 +706,14 @@ def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, s
 
 # ----------------------------------------------------------------- compiled NDF (variable-order BDF)
 NDF_MAX_ORDER = 5
+NDF_NEWTON_TOL = 0.03
+"""Convergence tolerance of the NDF's Newton iteration in the error norm
+(the iteration stops when its remaining correction is estimated below this
+fraction of the local error allowed). scipy's BDF uses min(0.03, sqrt(rtol)),
+i.e. 0.001 at rtol = 1e-6; 0.03 at every tolerance costs the bobtail's 1 s
+full application 11 % fewer rhs calls at rtol = 1e-6 for the same accuracy
+(largest chamber-pressure error against a 1e-9 reference 0.5 Pa, 0.7 Pa
+with scipy's choice; ``benchmarks/RESULTS.md``). 0 restores scipy's."""
 _NEWTON_MAXITER = 4
 
 
@@ -749,12 +757,13 @@ def _wrms(v, w):
 
 @numba.njit(cache=True, error_model="numpy")
 def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, n_nodes,
-        max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku):
+        max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku, newton_tol_in):
     """One segment of the variable-order (1-5) numerical differentiation
     formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
     quasi-constant step size form of scipy's ``BDF`` (whose algorithm this
     is, line for line: difference array, order and step selection,
-    simplified Newton with the convergence-rate test, error constants), on
+    simplified Newton with the convergence-rate test, error constants; only
+    the Newton tolerance differs, :data:`NDF_NEWTON_TOL`), on
     the compiled right-hand side :func:`rhs`, without any Python per step:
 
     - Jacobian: finite differences on the sparsity pattern, one rhs call per
@@ -787,7 +796,8 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         alpha[k] = (1.0 - kappa[k]) * gamma[k]
         econst[k] = kappa[k] * gamma[k] + 1.0 / (k + 1)
     econst[MO + 1] = 1.0 / (MO + 2)
-    newton_tol = max(10.0 * 2.220446049250313e-16 / rtol, min(0.03, math.sqrt(rtol)))
+    newton_tol = max(10.0 * 2.220446049250313e-16 / rtol,
+                     min(0.03, math.sqrt(rtol)) if newton_tol_in <= 0.0 else newton_tol_in)
     D = np.zeros((MO + 3, n))
     tmp = np.empty((MO + 3, n))
     f = np.empty(n)
@@ -1009,6 +1019,6 @@ def make_ndf(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, struct
         return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
                    float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step), float(h0),
                    tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps), indptr, indices,
-                   color_ptr, color_cols, perm, kl, ku)
+                   color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL)
 
     return integrate
