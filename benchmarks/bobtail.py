@@ -3,15 +3,16 @@
 Prints, as a table and as JSON: first-call latency (import, build, assembly,
 first right-hand side with the numba kernels, cached on disk after the first
 run), the cost of one right-hand-side call (compiled whole-network kernel
-and numpy kernels), the wall time of a 1 s full application per integrator
-(``--methods``: CVODE and the compiled ``Rosenbrock23``) and tolerance
-(``--rtol``), with its right-hand-side calls, Jacobians and the steps it
-took, the integrator's floor (CVODE's cost per call on a trivial
-right-hand side of the same size), 0.5 s of ABS cycling on one wheel end
-(build/hold/exhaust every 20 ms: 25 switching times) and one linearization
+and numpy kernels), the integrator's floor (CVODE's cost per call on a
+trivial right-hand side of the same size and band), the wall time of a 1 s
+full application per integrator (``--methods``: CVODE and the compiled
+``Rosenbrock23`` and ``NDF``) and tolerance (``--rtol``) with its
+right-hand-side calls (a Jacobian counts its colors) and Jacobians, 0.5 s of
+ABS cycling on one wheel end (build/hold/exhaust every 20 ms: 25 switching
+times; CVODE, and NDF when the network is compiled), and one linearization
 at a solved operating point.
 
-    python benchmarks/bobtail.py [--repeat 3] [--methods CVODE Rosenbrock23] [--rtol 1e-6 1e-4]
+    python benchmarks/bobtail.py [--repeat 3] [--methods CVODE Rosenbrock23 NDF] [--rtol 1e-6 1e-4]
 """
 
 from __future__ import annotations
@@ -89,6 +90,12 @@ def main(argv=None):
     t = time.perf_counter()
     res_abs = net.simulate(t_end=0.5, inputs=abs_inputs)
     abs_wall = time.perf_counter() - t
+    abs_wall_ndf = None
+    if compiled:
+        net.simulate(t_end=0.03, inputs=abs_inputs, method="NDF")  # warm-up (numba cache)
+        t = time.perf_counter()
+        net.simulate(t_end=0.5, inputs=abs_inputs, method="NDF")
+        abs_wall_ndf = time.perf_counter() - t
     t = time.perf_counter()
     op = net.operating_point(inputs={"foot_valve.pedal": 1.0}, initial=res.states[-1])
     op_wall = time.perf_counter() - t
@@ -110,13 +117,14 @@ def main(argv=None):
         "apply_realtime_factor": 1.0 / apply_wall,
         "apply_rhs_calls": int(res.stats["rhs_calls"]),
         "abs_wall_per_sim_s": abs_wall / 0.5,
+        "abs_ndf_wall_per_sim_s": abs_wall_ndf / 0.5 if abs_wall_ndf is not None else None,
         "abs_segments": int(res_abs.stats["segments"]),
         "operating_point_s": op_wall,
         "linearize_ms": statistics.median(lins) * 1e3,
     }
     print(f"bobtail benchmark (median of {args.repeat}), load {os.getloadavg()[0]:.2f}")
     for k, v in row.items():
-        print(f"  {k:<24}{v:>14.4g}")
+        print(f"  {k:<24}{v:>14.4g}" if v is not None else f"  {k:<24}{'-':>14}")
     print("  1 s full application:")
     cols = [k for k in runs[0] if k not in ("method", "rtol")]
     print(f"  {'method':<14}{'rtol':>8}" + "".join(f"{k[:16]:>18}" for k in cols))
