@@ -492,6 +492,16 @@ def _band_solve(A, piv, kl, ku, b):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _linear_work(n, perm, nnz):
+    """Work arrays of the compiled integrators' linear algebra: Jacobian
+    nonzeros, the iteration matrix, its pivots, and the inverse of ``perm``."""
+    inv = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inv[perm[a]] = a
+    return np.zeros(nnz), np.zeros((n, n)), np.empty(n, dtype=np.int64), inv
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku):
     """``W = I - c J`` (J's nonzeros ``vals`` on the CSC pattern, placed in
     the permuted order ``inv``), factorized by :func:`_band_lu`."""
@@ -561,12 +571,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     yn = np.empty(n)
     yj = np.empty(n)
     work = np.empty(n)
-    vals = np.zeros(indices.size)
-    W = np.zeros((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    inv = np.empty(n, dtype=np.int64)
-    for a in range(n):
-        inv[perm[a]] = a
+    vals, W, piv, inv = _linear_work(n, perm, indices.size)
     nf = 0
     nj = 0
     rhs(y, u, F0, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
@@ -812,12 +817,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     dy = np.empty(n)
     w = np.empty(n)
     work = np.empty(n)
-    vals = np.zeros(indices.size)
-    W = np.zeros((n, n))
-    piv = np.empty(n, dtype=np.int64)
-    inv = np.empty(n, dtype=np.int64)
-    for a in range(n):
-        inv[perm[a]] = a
+    vals, W, piv, inv = _linear_work(n, perm, indices.size)
     nf = 0
     nj = 0
     t = t0

@@ -519,6 +519,22 @@ class Assembly:
         self._compiled_layout = (specs[0][0], layout)
         return specs[0][0].make_rhs(*layout)
 
+    def _compiled_maker(self, name):
+        """The compiled backend's ``name`` function (``make_...``) and the
+        layout, or None without a compiled rhs or such a function."""
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        if self._crhs is None:
+            return None
+        backend, layout = self._compiled_layout
+        make = getattr(backend, name, None)
+        return None if make is None else (make, layout)
+
+    def _structure(self):
+        from .solver import jacobian_structure
+
+        return jacobian_structure(self)
+
     def compiled_integrator(self, method: str = "Rosenbrock23"):
         """The compiled backend's segment integrator on this network (the
         whole segment in compiled code: ``make_integrator`` of
@@ -526,50 +542,25 @@ class Assembly:
         ``"NDF"``), or None if the network has no compiled rhs or the backend
         has no such integrator. Used by ``simulate(method="Rosenbrock23")``
         and ``simulate(method="NDF")``."""
-        if self._crhs is False:
-            self._crhs = self._compiled_rhs()
-        if self._crhs is None:
-            return None
-        backend, layout = self._compiled_layout
-        make = getattr(backend, {"Rosenbrock23": "make_integrator", "NDF": "make_ndf"}[method], None)
-        if make is None:
-            return None
-        from .solver import jacobian_structure
-
-        return make(*layout, structure=jacobian_structure(self))
+        m = self._compiled_maker({"Rosenbrock23": "make_integrator", "NDF": "make_ndf"}[method])
+        return None if m is None else m[0](*m[1], structure=self._structure())
 
     def compiled_rhs_permuted(self, perm):
         """``f(y, u, yp) -> finite``: the compiled whole-network rhs on states
         in the order ``perm`` (``make_rhs_permuted`` of the backend), writing
-        ``yp``; None without a compiled rhs. Used by the CVODE path's callback."""
-        if not self.compiled:
-            return None
-        if self._crhs is False:
-            self._crhs = self._compiled_rhs()
-        if self._crhs is None:
-            return None
-        backend, layout = self._compiled_layout
-        make = getattr(backend, "make_rhs_permuted", None)
-        return None if make is None else make(*layout, perm=perm)
+        ``yp``; None without a compiled rhs (or with ``compiled = False``).
+        Used by the CVODE path's callback."""
+        m = self._compiled_maker("make_rhs_permuted") if self.compiled else None
+        return None if m is None else m[0](*m[1], perm=perm)
 
     def compiled_jacobian(self):
         """``jac(x, f0, u, scale) -> J``: the colored finite-difference Jacobian
         evaluated by the compiled backend's rhs, one call per column color
         (``make_jacobian`` of :mod:`components._compiled`), or None without a
-        compiled rhs. Used by the CVODE path's Jacobian."""
-        if not self.compiled:
-            return None
-        if self._crhs is False:
-            self._crhs = self._compiled_rhs()
-        if self._crhs is None:
-            return None
-        backend, layout = self._compiled_layout
-        make = getattr(backend, "make_jacobian", None)
-        if make is None:
-            return None
-        from .solver import jacobian_structure
-
-        return make(*layout, structure=jacobian_structure(self))
+        compiled rhs (or with ``compiled = False``). Used by the CVODE path's
+        Jacobian."""
+        m = self._compiled_maker("make_jacobian") if self.compiled else None
+        return None if m is None else m[0](*m[1], structure=self._structure())
 
     def _evaluate1(self, x, u):
         """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`

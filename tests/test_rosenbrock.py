@@ -27,6 +27,29 @@ FC = math.sqrt(G / 2.0 * (2.0 / (G + 1.0)) ** ((G + 1.0) / (G - 1.0)))
 RC = (2.0 / (G + 1.0)) ** (G / (G - 1.0))
 
 
+def _blowdown():
+    """The rigid 5 L adiabatic tank at 951 kPa, 298 K, blowing down through a
+    choked orifice (Cd a = 0.8 x 20 mm^2), and its closed form while choked,
+    ``p_cf(t) = P0 (1 + n K t)^(-1/n)``."""
+    V, A, CD, P0, T0 = 5e-3, 20e-6, 0.8, 951e3, 298.0
+    net = netsim.Network("blowdown")
+    net.add(Reservoir("tank", volume=V, pressure=P0, temperature=T0, thermal="adiabatic"))
+    net.add(Orifice("hole", area=A, cd=CD))
+    net.add(Atmosphere("atm"))
+    net.connect("tank.port", "hole.a")
+    net.connect("hole.b", "atm.port")
+    K = G * CD * A * FC * math.sqrt(2 * R * T0) / V
+    n = (G - 1) / (2 * G)
+    return net, lambda t: P0 * (1.0 + n * K * t) ** (-1.0 / n)
+
+
+def _blowdown_error(res, p_cf):
+    """Largest relative error against the closed form over the choked part."""
+    ok = res["tank.p"] > 101325.0 / RC
+    assert ok.sum() > 1000
+    return float(np.max(np.abs(res["tank.p"][ok] / p_cf(res.time[ok]) - 1.0)))
+
+
 def test_adiabatic_choked_blowdown_closed_form():
     """Rigid 5 L tank at 951 kPa, 298 K, adiabatic, blowing down through a
     choked orifice (Cd a = 0.8 x 20 mm^2) to the atmosphere. As derived in
@@ -43,23 +66,12 @@ def test_adiabatic_choked_blowdown_closed_form():
     the choked part. With steps of at most 1 ms (1500 steps of 10x smaller
     local error, h^3) it must be well below that, 2e-7 (the CVODE test asks
     1e-5 at 1e-10)."""
-    V, A, CD, P0, T0 = 5e-3, 20e-6, 0.8, 951e3, 298.0
-    net = netsim.Network("blowdown")
-    net.add(Reservoir("tank", volume=V, pressure=P0, temperature=T0, thermal="adiabatic"))
-    net.add(Orifice("hole", area=A, cd=CD))
-    net.add(Atmosphere("atm"))
-    net.connect("tank.port", "hole.a")
-    net.connect("hole.b", "atm.port")
+    net, p_cf = _blowdown()
     res = net.simulate(t_end=1.5, output_step=1e-3, rtol=1e-8, atol=1e-8, method="Rosenbrock23")
-    K = G * CD * A * FC * math.sqrt(2 * R * T0) / V
-    n = (G - 1) / (2 * G)
-    ok = res["tank.p"] > 101325.0 / RC
-    assert ok.sum() > 1000
-    p_cf = P0 * (1.0 + n * K * res.time) ** (-1.0 / n)
-    err = float(np.max(np.abs(res["tank.p"][ok] / p_cf[ok] - 1.0)))
+    err = _blowdown_error(res, p_cf)
     assert err < 3e-6, err
     fine = net.simulate(t_end=1.5, output_step=1e-3, rtol=1e-8, atol=1e-8, method="Rosenbrock23", max_step=1e-3)
-    err_fine = float(np.max(np.abs(fine["tank.p"][ok] / p_cf[ok] - 1.0)))
+    err_fine = _blowdown_error(fine, p_cf)
     assert err_fine < 2e-7 and fine.stats["rhs_calls"] > 3 * res.stats["rhs_calls"], (err_fine, fine.stats)
 
 
@@ -214,31 +226,22 @@ def test_cvode_callback_compiled_rhs_permuted():
 
 def test_ndf_blowdown_closed_form_and_order():
     """The adiabatic choked blowdown of test_adiabatic_choked_blowdown_closed_form
-    (P = P0 (1 + n K t)^(-1/n) while choked) by the compiled NDF: at
-    rtol = atol = 1e-8 within 1e-6 relative (a variable-order method: its
-    global error stays within a few hundred rtol over the run, and the
-    smooth solution lets it climb to order 5, so it needs fewer rhs calls
-    than the second-order Rosenbrock pair at the same tolerance); the error
-    shrinks with the tolerance (1e-10: within 3e-8)."""
-    V, A, CD, P0, T0 = 5e-3, 20e-6, 0.8, 951e3, 298.0
-    net = netsim.Network("blowdown")
-    net.add(Reservoir("tank", volume=V, pressure=P0, temperature=T0, thermal="adiabatic"))
-    net.add(Orifice("hole", area=A, cd=CD))
-    net.add(Atmosphere("atm"))
-    net.connect("tank.port", "hole.a")
-    net.connect("hole.b", "atm.port")
-    K = G * CD * A * FC * math.sqrt(2 * R * T0) / V
-    n = (G - 1) / (2 * G)
+    (P = P0 (1 + n K t)^(-1/n) while choked) by the compiled NDF. The smooth
+    solution lets the variable-order method climb to order 5, so it takes
+    few steps (about 40 at rtol = 1e-8; 121 rhs calls against the
+    second-order Rosenbrock pair's 503) and, with the local error of each
+    held below rtol and no amplification, a global error below
+    (steps) x rtol = 4e-7; at 1e-10 below 4e-9 (measured 5.2e-8 and
+    2.0e-9)."""
+    net, p_cf = _blowdown()
     errs = []
     for tol in (1e-8, 1e-10):
         res = net.simulate(t_end=1.5, output_step=1e-3, rtol=tol, atol=tol, method="NDF")
-        ok = res["tank.p"] > 101325.0 / RC
-        p_cf = P0 * (1.0 + n * K * res.time) ** (-1.0 / n)
-        errs.append(float(np.max(np.abs(res["tank.p"][ok] / p_cf[ok] - 1.0))))
+        errs.append(_blowdown_error(res, p_cf))
         if tol == 1e-8:
             ros = net.simulate(t_end=1.5, output_step=1e-3, rtol=tol, atol=tol, method="Rosenbrock23")
             assert res.stats["rhs_calls"] < ros.stats["rhs_calls"], (res.stats, ros.stats)
-    assert errs[0] < 1e-6 and errs[1] < 3e-8, errs
+    assert errs[0] < 4e-7 and errs[1] < 4e-9, errs
 
 
 def test_ndf_with_controllers():
