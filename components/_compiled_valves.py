@@ -16,27 +16,34 @@ component                 kind   compiled when
                                  seats, stops, viscous and Karnopp friction)
 ``FootValve``             11     any ``thermal`` (both sections' seat flows,
                                  :func:`components._fast.foot_valve_flows_scalar`)
+``TrailerRelayModulator`` 12     any ``thermal``, any ``exhaust_without_hold``
+                                 (the relay valve's seats and piston, plus the
+                                 dome cavity and its hold / vent solenoid valves)
 ========================  =====  ==============================================
 
 Only the ``branch=None`` equations (the engine keeps linearization branches
 on the numpy kernels), and only for the exact classes or subclasses that
 redefine none of the methods and attributes the equations come from
-(:func:`components._compiled.same_kernels` with :data:`_RELAY_NAMES`, :data:`_FOOT_NAMES`): e.g. :class:`components.TrailerRelayModulator`
-(a third cavity, the dome) keeps the numpy kernels.
+(:func:`components._compiled.same_kernels` with :data:`_RELAY_NAMES`, :data:`_FOOT_NAMES`,
+:data:`_TRM_NAMES`): e.g. :class:`components.TrailerRelayModulator` (a third
+cavity, the dome) does not use the relay valve's kind 10 but its own kind 12.
 
 The equations are the numpy kernels' (:class:`components.relay_valve.RelayValve`,
-:class:`components.foot_valve.FootValve`) in the same order of operations,
-so the results agree to rounding (``tests/test_compiled_valves.py``).
+:class:`components.foot_valve.FootValve`,
+:class:`components.trailer_relay_modulator.TrailerRelayModulator`) in the same
+order of operations, so the results agree to rounding
+(``tests/test_compiled_valves.py``, ``tests/test_compiled_trailer_relay_modulator.py``).
 """
 
 from __future__ import annotations
 
 import numba
+import numpy as np
 
-from ._fast import (FOOT_VALVE_PARAMS, _karnopp, _seat, _seat_flow, _stop, cavity_temperature_scalar,
-                    foot_valve_flows_scalar, poppet_contact_scalar)
+from ._fast import (FOOT_VALVE_PARAMS, _clip, _karnopp, _seat, _seat_flow, _stop, cavity_temperature_scalar,
+                    foot_valve_flows_scalar, poppet_contact_scalar, solenoid_targets_scalar)
 
-RELAY_VALVE, FOOT_VALVE = 10, 11
+RELAY_VALVE, FOOT_VALVE, TRAILER_RELAY_MODULATOR = 10, 11, 12
 FIRST_KIND = 10
 
 # Q rows of the relay valve kernel (after them the thermal model code)
@@ -50,6 +57,13 @@ _RV_MODE = len(RELAY_VALVE_PARAMS)
 _FV_EXTRA = ("primary_volume", "secondary_volume", "pressure", "temperature")
 _FV_V1 = len(FOOT_VALVE_PARAMS)
 _FV_MODE = _FV_V1 + len(_FV_EXTRA)
+# Q rows of the trailer relay modulator kernel: the relay valve's 25 (control_volume is
+# the control inlet cavity's), these, the thermal model code, the exhaust_without_hold code
+_TRM_EXTRA = ("dome_volume", "hold_area", "vent_area", "lag")
+_TRM_DOME = len(RELAY_VALVE_PARAMS)
+_TRM_MODE = _TRM_DOME + len(_TRM_EXTRA)
+_TRM_ALONE = _TRM_MODE + 1
+_EXHAUST_ALONE = {"blow_through": 0.0, "exhaust": 1.0}
 
 
 # ----------------------------------------------------------------- relay valve
@@ -66,14 +80,84 @@ def _relay_areas(pos, Q, i):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _relay_flows(X, Q, P, T, i, k):
-    """Inlet (supply -> delivery) and exhaust (delivery -> exhaust) flows; ``k``
-    the offset of x, v behind the cavity masses (2 adiabatic, else 0)."""
-    _, a_in, a_ex = _relay_areas(X[2 + k, i], Q, i)
-    pd, Td = X[1, i], T[2, i]
+def _relay_seat_flows(pos, pd, Td, Q, P, T, i):
+    """Inlet (supply -> delivery) and exhaust (delivery -> exhaust) flows of a
+    relay piston at ``pos`` with the delivery cavity at ``pd``, ``Td``
+    (RelayValve._relay_flows; ports supply 1, exhaust 3)."""
+    _, a_in, a_ex = _relay_areas(pos, Q, i)
     m_in, h_in = _seat_flow(P[1, i], T[1, i], pd, Td, a_in, Q[24, i])
     m_ex, h_ex = _seat_flow(pd, Td, P[3, i], T[3, i], a_ex, Q[24, i])
     return m_in, h_in, m_ex, h_ex
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _relay_flows(X, Q, P, T, i, k):
+    """The relay valve's seat flows; ``k`` the offset of x, v behind the cavity
+    masses (2 adiabatic, else 0)."""
+    return _relay_seat_flows(X[2 + k, i], X[1, i], T[2, i], Q, P, T, i)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _relay_acceleration(pos, vel, p_dome, p_d, Q, i):
+    """dv/dt of the relay piston (RelayValve._piston_rates, branch None)."""
+    f_pop, _, _ = _relay_areas(pos, Q, i)
+    # A_p (p_dome - p_d) - F0 - k x - F_pop - mu v + F_stop
+    F = (Q[0, i] * (p_dome - p_d) - Q[5, i] - Q[6, i] * pos - f_pop - Q[7, i] * vel
+         + _stop(pos, vel, 0.0, Q[8, i], Q[9, i], Q[10, i]))
+    return (F - _karnopp(F, vel, Q[11, i], Q[12, i], Q[13, i], Q[14, i])) / Q[11, i]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _cavity_rate(mode, p, Tc, V0, sign, area, pos, vel, mdot, h):
+    """dP/dt of a cavity of volume ``V0 + sign A_p x`` (RelayValve._write_cavities)."""
+    return _c._pressure_rate(mode, p, Tc, V0 + sign * area * pos, sign * area * vel, mdot, h)
+
+
+# ----------------------------------------------------------------- trailer relay modulator
+# TrailerRelayModulator states: p_control, p_dome, p_delivery, [m_control, m_dome, m_delivery,]
+# s_hold, s_vent, x, v (k = 3 adiabatic, else 0); ports as RelayValve's; inputs hold, exhaust
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _trm_dome_temperature(mode, X, Q, i, k):
+    """Dome gas temperature [K] (V = dome_volume + A_p x)."""
+    m = X[4, i] if k else 0.0
+    V = Q[_TRM_DOME, i] + 1.0 * Q[0, i] * X[5 + k, i]
+    return cavity_temperature_scalar(mode, X[1, i], m, V, Q[3, i], Q[4, i])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _trm_flows(mode, X, Q, P, T, i, k):
+    """Relay seat flows (inlet, exhaust) and dome flows (hold: control -> dome,
+    vent: dome -> exhaust), and the dome temperature
+    (TrailerRelayModulator._all_flows)."""
+    m_in, h_in, m_ex, h_ex = _relay_seat_flows(X[5 + k, i], X[2, i], T[2, i], Q, P, T, i)
+    Tdome = _trm_dome_temperature(mode, X, Q, i, k)
+    a_h = Q[19, i] * Q[_TRM_DOME + 1, i] * _clip(X[3 + k, i], 0.0, 1.0)
+    a_v = Q[19, i] * Q[_TRM_DOME + 2, i] * _clip(X[4 + k, i], 0.0, 1.0)
+    m_h, h_h = _seat_flow(X[0, i], T[0, i], X[1, i], Tdome, a_h, Q[24, i])
+    m_v, h_v = _seat_flow(X[1, i], Tdome, P[3, i], T[3, i], a_v, Q[24, i])
+    return m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _trm_derivatives(X, U, Q, P, T, M, H, D, i):
+    mode = Q[_TRM_MODE, i]
+    k = 3 if mode == 2.0 else 0
+    pos, vel = X[5 + k, i], X[6 + k, i]
+    area = Q[0, i]
+    m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome = _trm_flows(mode, X, Q, P, T, i, k)
+    mdot_c, h_c = M[0, i] - m_h, H[0, i] - h_h
+    mdot_o, h_o = m_h - m_v, h_h - h_v
+    mdot_d, h_d = M[2, i] + m_in - m_ex, H[2, i] + h_in - h_ex
+    D[0, i] = _cavity_rate(mode, X[0, i], T[0, i], Q[1, i], 0.0, area, pos, vel, mdot_c, h_c)
+    D[1, i] = _cavity_rate(mode, X[1, i], Tdome, Q[_TRM_DOME, i], 1.0, area, pos, vel, mdot_o, h_o)
+    D[2, i] = _cavity_rate(mode, X[2, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
+    if k:
+        D[3, i], D[4, i], D[5, i] = mdot_c, mdot_o, mdot_d
+    t_hold, t_vent = solenoid_targets_scalar(U[0, i], U[1, i], Q[_TRM_ALONE, i])
+    D[3 + k, i] = (t_hold - X[3 + k, i]) / Q[_TRM_DOME + 3, i]
+    D[4 + k, i] = (t_vent - X[4 + k, i]) / Q[_TRM_DOME + 3, i]
+    D[5 + k, i] = vel
+    D[6 + k, i] = _relay_acceleration(pos, vel, X[1, i], X[2, i], Q, i)
 
 
 # ----------------------------------------------------------------- kernels by kind
@@ -102,6 +186,18 @@ def node(kind, X, U, Q, P, T):
                 P[c, i] = X[c, i]
                 T[c, i] = cavity_temperature_scalar(mode, X[c, i], m, Q[_FV_V1 + c, i], Q[_FV_V1 + 2, i],
                                                     Q[_FV_V1 + 3, i])
+        elif kind == TRAILER_RELAY_MODULATOR:
+            # volume ports control (the control inlet cavity, V = control_volume + 0 A x) and delivery
+            mode = Q[_TRM_MODE, i]
+            k = 3 if mode == 2.0 else 0
+            pos = X[5 + k, i]
+            area = Q[0, i]
+            for c in range(2):
+                s = 2 * c  # states 0 (control), 2 (delivery)
+                V = Q[1 + c, i] + -1.0 * c * area * pos
+                m = X[3 + s, i] if k else 0.0
+                P[c, i] = X[s, i]
+                T[c, i] = cavity_temperature_scalar(mode, X[s, i], m, V, Q[3, i], Q[4, i])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -123,6 +219,11 @@ def flows(kind, X, U, Q, P, T, M, H):
             m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2 = _foot_flows(X, U, Q, P, T, i)
             M[0, i], M[1, i], M[2, i] = m_in1, m_in2, -(m_ex1 + m_ex2)
             H[0, i], H[1, i], H[2, i] = h_in1, h_in2, -(h_ex1 + h_ex2)
+        elif kind == TRAILER_RELAY_MODULATOR:
+            mode = Q[_TRM_MODE, i]
+            m_in, h_in, m_ex, h_ex, _, _, m_v, h_v, _ = _trm_flows(mode, X, Q, P, T, i, 3 if mode == 2.0 else 0)
+            M[0, i], M[1, i] = m_in, -(m_ex + m_v)
+            H[0, i], H[1, i] = h_in, -(h_ex + h_v)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -138,17 +239,13 @@ def derivatives(kind, X, U, Q, P, T, M, H, D):
             # inlet (supply port inflow) and the exhaust (exhaust port inflow, negative)
             mdot_d = M[2, i] + M[1, i] + M[3, i]
             h_d = H[2, i] + H[1, i] + H[3, i]
-            D[0, i] = _c._pressure_rate(mode, X[0, i], T[0, i], Q[1, i] + area * pos, area * vel, M[0, i], H[0, i])
-            D[1, i] = _c._pressure_rate(mode, X[1, i], T[2, i], Q[2, i] + -area * pos, -area * vel, mdot_d, h_d)
+            D[0, i] = _cavity_rate(mode, X[0, i], T[0, i], Q[1, i], 1.0, area, pos, vel, M[0, i], H[0, i])
+            D[1, i] = _cavity_rate(mode, X[1, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
             if k:
                 D[2, i] = M[0, i]
                 D[3, i] = mdot_d
-            f_pop, _, _ = _relay_areas(pos, Q, i)
-            # A_p (p_dome - p_d) - F0 - k x - F_pop - mu v + F_stop
-            F = (area * (X[0, i] - X[1, i]) - Q[5, i] - Q[6, i] * pos - f_pop - Q[7, i] * vel
-                 + _stop(pos, vel, 0.0, Q[8, i], Q[9, i], Q[10, i]))
             D[2 + k, i] = vel
-            D[3 + k, i] = (F - _karnopp(F, vel, Q[11, i], Q[12, i], Q[13, i], Q[14, i])) / Q[11, i]
+            D[3 + k, i] = _relay_acceleration(pos, vel, X[0, i], X[1, i], Q, i)
         elif kind == FOOT_VALVE:
             mode = Q[_FV_MODE, i]
             m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2 = _foot_flows(X, U, Q, P, T, i)
@@ -159,11 +256,14 @@ def derivatives(kind, X, U, Q, P, T, M, H, D):
             if mode == 2.0:
                 D[2, i] = m1
                 D[3, i] = m2
+        elif kind == TRAILER_RELAY_MODULATOR:
+            _trm_derivatives(X, U, Q, P, T, M, H, D, i)
 
 
 # ----------------------------------------------------------------- per-class specs
 _RELAY_NAMES = ("cavities", "_extra_states", "_dome", "_cavity_state", "_compute_cavity_state", "_seats",
                 "_compute_seats", "_relay_flows", "_piston_rates", "_write_cavities")
+_TRM_NAMES = ("_dome_flows", "_all_flows", "_targets")
 _FOOT_NAMES = ("_CAV", "_PORTS", "_OUT", "_sections", "_flows", "_all_flows", "_flows_compiled")
 
 
@@ -189,6 +289,18 @@ def foot_valve(g):
     Q = _q(g, FOOT_VALVE_PARAMS + _FV_EXTRA, g.opt.thermal)
     assert Q.shape[0] == _FV_MODE + 1
     return _c, FOOT_VALVE, Q
+
+
+def trailer_relay_modulator(g):
+    """``(components._compiled, TRAILER_RELAY_MODULATOR, Q)`` for a
+    TrailerRelayModulator group, or None."""
+    from .trailer_relay_modulator import TrailerRelayModulator
+
+    if g.branch or not _c.same_kernels(g.cls, TrailerRelayModulator, _RELAY_NAMES + _TRM_NAMES):
+        return None
+    Q = _q(g, RELAY_VALVE_PARAMS + _TRM_EXTRA, g.opt.thermal)
+    assert Q.shape[0] == _TRM_MODE + 1
+    return _c, TRAILER_RELAY_MODULATOR, np.vstack([Q, np.full((1, g.n), _EXHAUST_ALONE[g.opt.exhaust_without_hold])])
 
 
 # the cavity pressure rate is components._compiled._pressure_rate (the Reservoir's and

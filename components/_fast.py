@@ -228,6 +228,18 @@ def _clip(v, lo, hi):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def solenoid_targets_scalar(hold, exhaust, exhaust_alone):
+    """Scalar body of :func:`components._piston.solenoid_targets`: target
+    openings (hold / supply path, exhaust / vent path) [-] from the solenoid
+    inputs; ``exhaust_alone`` 0.0 for ``"blow_through"``, else ``"exhaust"``
+    (exhaust alone closes the hold valve too)."""
+    h = hold > 0.5
+    e = exhaust > 0.5
+    closed = (h or e) if exhaust_alone != 0.0 else h
+    return (0.0 if closed else 1.0), (1.0 if e else 0.0)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def poppet_contact_scalar(delta, seat_stiffness, preload, rate):
     """Scalar body of :func:`components._piston.poppet_contact`: (force [N], inlet lift [m])
     of a seated poppet pushed by a piston ``delta`` [m] beyond first contact."""

@@ -197,6 +197,15 @@ class TrailerRelayModulator(RelayValve):
 
     # ------------------------------------------------------------- kernels
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel (:mod:`components._compiled_valves`,
+        kind 12, any ``thermal`` and ``exhaust_without_hold``) of this class or a
+        subclass with the same equations, or None."""
+        from . import _compiled_valves
+
+        return _compiled_valves.trailer_relay_modulator(g)
+
+    @classmethod
     def _dome_flows(cls, g, x, P, T, cs):
         q = g.p
         pc, pdome = x["p_control"], x["p_dome"]

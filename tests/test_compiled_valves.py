@@ -29,7 +29,7 @@ import pytest
 import netsim
 from components import Atmosphere, BrakeChamber, FootValve, Orifice, Reservoir, Supply
 from components._compiled import same_kernels
-from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE
+from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE, TRAILER_RELAY_MODULATOR
 from components.relay_valve import RelayValve
 
 P_ATM = 101325.0
@@ -230,8 +230,8 @@ def test_compiled_valves_simulate_with_rosenbrock():
 
 def test_options_not_compiled_return_none():
     """Linearization branches and subclasses with other equations keep the
-    numpy kernels: the trailer relay modulator (a third cavity, its dome),
-    subclasses redefining the dome, extra states, the seats or the foot
+    numpy kernels (the trailer relay modulator, with a third cavity, is not
+    a relay valve to the kernels: it has its own kind 12), subclasses redefining the dome, extra states, the seats or the foot
     valve's sections; a subclass that redefines nothing keeps the kernel."""
     from components.trailer_relay_modulator import TrailerRelayModulator
 
@@ -285,7 +285,8 @@ def test_options_not_compiled_return_none():
     asm = net.assemble()
     specs = {g.cls: g.cls.compiled(g) for g in asm.groups if issubclass(g.cls, (RelayValve, FootValve))}
     assert specs[Tagged] is not None and specs[Tagged][1] == RELAY_VALVE
-    assert all(specs[c] is None for c in (TrailerRelayModulator, Dome, Seats, Extra, Sections))
+    assert specs[TrailerRelayModulator][1] == TRAILER_RELAY_MODULATOR  # its own kind, not the relay valve's
+    assert all(specs[c] is None for c in (Dome, Seats, Extra, Sections))
     assert asm._compiled_rhs() is None
     # a linearization branch: the numpy kernels only
     (g,) = [g for g in asm.groups if g.cls is Tagged]
