@@ -34,7 +34,7 @@ import numpy as np
 from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar
 from netsim.gas import CP_AIR, R_AIR
 
-from ._fast import _clip, _seat_flow, _smooth_opening, line_rates1
+from ._fast import _clip, _seat_flow, _smooth_opening, line_rates1, solenoid_targets_scalar
 
 LINE, CHECK_VALVE, QUICK_RELEASE, SOLENOID_MODULATOR = 6, 7, 8, 9
 FIRST_KIND = 6
@@ -164,11 +164,7 @@ def _solenoid_derivatives(X, U, Q, D):
     targets (components._piston.solenoid_targets; mode 1 = exhaust alone closes
     the supply too)."""
     for i in range(X.shape[1]):
-        h = U[0, i] > 0.5
-        e = U[1, i] > 0.5
-        closed = (h or e) if Q[5, i] != 0.0 else h
-        t_sup = 0.0 if closed else 1.0
-        t_exh = 1.0 if e else 0.0
+        t_sup, t_exh = solenoid_targets_scalar(U[0, i], U[1, i], Q[5, i])
         D[0, i] = (t_sup - X[0, i]) / Q[4, i]
         D[1, i] = (t_exh - X[1, i]) / Q[4, i]
 

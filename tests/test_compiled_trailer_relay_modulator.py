@@ -278,17 +278,20 @@ def test_trailer_scenarios_ndf_match_cvode(scenario):
 
 
 def test_tractor_trailer_rosenbrock_runs():
-    """``method="Rosenbrock23"`` runs the tractor-trailer (refused before, with
-    no compiled kernel for the trailer's modulator): 0.3 s of a full
-    application, the trailer chambers within 0.1 % of the tank pressure scale
-    (1 kPa) of CVODE's at every sample (Rosenbrock23 is second order, its
-    error at rtol 1e-6 several times CVODE's, still far below 1 kPa)."""
+    """``method="Rosenbrock23"`` runs the tractor-trailer (refused before: the
+    trailer's modulator had no compiled kernel): 0.3 s of a full application,
+    every chamber (tractor and trailer) within 25 Pa of CVODE's at every
+    sample, the bound derived as in :func:`test_trailer_scenarios_ndf_match_cvode`
+    (~30 local tolerances of rtol p + atol 1e5 Pa; measured 3 Pa), and the
+    trailer chambers really applying (above 200 kPa by 0.3 s)."""
     sc = tractor_trailer.SCENARIOS["full-application"]
     net = tractor_trailer.build(**sc["build"])
     ref = net.simulate(t_end=0.3, inputs=sc["inputs"])
     ros = net.simulate(t_end=0.3, inputs=sc["inputs"], method="Rosenbrock23")
-    cols = [n for n in ref.names if n.startswith("trailer") and "chamber" in n and n.endswith(".p")]
-    assert cols
+    np.testing.assert_array_equal(ros.time, ref.time)
+    cols = [n for n in ref.names if "chamber" in n and n.endswith(".p")]
+    assert len(cols) == 8
     for c in cols:
-        assert np.max(ref[c]) > 200e3
-        assert np.max(np.abs(ros[c] - ref[c])) < 1e3, (c, np.max(np.abs(ros[c] - ref[c])))
+        if c.startswith("trailer"):
+            assert np.max(ref[c]) > 200e3
+        assert np.max(np.abs(ros[c] - ref[c])) < 25.0, (c, np.max(np.abs(ros[c] - ref[c])))

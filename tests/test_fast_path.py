@@ -240,7 +240,7 @@ def test_compiled_rhs_only_for_compiled_types():
     net = netsim.Network("lowpass")
     net.add(Supply("tank", pressure=5e5))
     net.add(Line("hose", length=2.0, bore=10e-3, model="lowpass"))
-    net.add(Reservoir("r", volume=1e-3))
+    net.add(Reservoir("r", volume=1e-3, pressure=101325.0))
     net.connect("tank.port", "hose.a")
     net.connect("hose.b", "r.port")
     assert net.assemble()._compiled_rhs() is None  # a lowpass Line has no compiled kernel
