@@ -25,6 +25,7 @@ bench: $(STAMP)  ## benchmarks (print tables and JSON; issue 6 targets, see benc
 	$(BIN)/python benchmarks/bobtail.py
 	$(BIN)/python benchmarks/compiled_flow.py
 	$(BIN)/python benchmarks/valves.py
+	$(BIN)/python benchmarks/trailer.py
 	$(BIN)/python benchmarks/abs_cycling.py
 	$(BIN)/python benchmarks/sweep.py
 
