@@ -124,7 +124,8 @@ def test_rosenbrock_errors():
         rig.simulate(t_end=0.01, method="Rosenbrock23", inputs={"supply.pressure": Ramp(0.0, 0.005, 9e5, 9.5e5)})
 
 
-def test_rosenbrock_failure_is_reported():
+@pytest.mark.parametrize("method", ["Rosenbrock23", "NDF"])
+def test_compiled_integrator_failure_is_reported(method):
     """A step budget too small for the run stops the compiled integrator with
     status -1 and the number of valid output rows, which the solver turns into
     a truncated segment marked failed (so ``simulate`` raises a SolverError at
@@ -132,7 +133,7 @@ def test_rosenbrock_failure_is_reported():
     import components._compiled as cc
 
     net = seed_rig.build()
-    integ = net.assemble().compiled_integrator()
+    integ = net.assemble().compiled_integrator(method)
     asm = net.assemble()
     t_out = np.linspace(0.0, 0.1, 101)
     Y, status, nf, nj, h, done = integ(asm.x0, asm.u0, 0.0, t_out, 1e-6, 1e-6 * asm.state_scale,
@@ -259,3 +260,13 @@ def test_ndf_with_controllers():
     ndf = net.simulate(t_end=0.3, controllers=[bang], method="NDF")
     assert np.max(np.abs(ndf["chamber.p"] - ref["chamber.p"])) < 100.0
     np.testing.assert_array_equal(ndf.commands["mod.command"][1], ref.commands["mod.command"][1])
+
+
+@pytest.mark.parametrize("method", ["Rosenbrock23", "NDF"])
+def test_compiled_step_budget_raises_solver_error(method):
+    """simulate with a maximum step of 1 us over 0.3 s needs 300 000 steps,
+    more than the compiled integrators' 200 000 per segment: a SolverError
+    naming the segment, not a silently shortened result."""
+    net = seed_rig.build()
+    with pytest.raises(netsim.SolverError, match="too many steps"):
+        net.simulate(t_end=0.3, method=method, max_step=1e-6)
