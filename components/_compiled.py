@@ -66,6 +66,7 @@ from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar
 from netsim.gas import CP_AIR, GAMMA, R_AIR
 
 from . import _compiled_flow as _cf
+from . import _compiled_mech as _cm
 from . import _compiled_valves as _cv
 from ._fast import chamber_acceleration_scalar
 
@@ -75,6 +76,8 @@ ATMOSPHERE, SUPPLY, RESERVOIR, ORIFICE, MODULATOR, CHAMBER = range(6)
 # (relay and foot valves); FIRST_FLOW_KIND / FIRST_VALVE_KIND mark the ranges
 FIRST_FLOW_KIND = _cf.FIRST_KIND
 FIRST_VALVE_KIND = _cv.FIRST_KIND
+# kinds 20 and up: the mechanical tyre domain (wheels, vehicle body), components._compiled_mech
+FIRST_MECH_KIND = _cm.FIRST_KIND
 
 _KERNEL_METHODS = ("prepare", "node_state", "port_flows", "derivatives", "state_specs", "port_specs",
                    "initial_state", "check", "_T", "cavities", "_extra_states")
@@ -135,6 +138,9 @@ def _temperature(mode, p, m, V, p0, T0):
 # port_flows' outputs: its flow ports only); D (n_states, n).
 @numba.njit(cache=True, error_model="numpy")
 def _node(kind, X, U, Q, P, T):
+    if kind >= FIRST_MECH_KIND:
+        _cm.node(kind, X, U, Q, P, T)
+        return
     if kind >= FIRST_VALVE_KIND:
         _cv.node(kind, X, U, Q, P, T)
         return
@@ -165,6 +171,9 @@ def _node(kind, X, U, Q, P, T):
 
 @numba.njit(cache=True, error_model="numpy")
 def _flows(kind, X, U, Q, P, T, M, H):
+    if kind >= FIRST_MECH_KIND:
+        _cm.flows(kind, X, U, Q, P, T, M, H)
+        return
     if kind >= FIRST_VALVE_KIND:
         _cv.flows(kind, X, U, Q, P, T, M, H)
         return
@@ -190,6 +199,9 @@ def _flows(kind, X, U, Q, P, T, M, H):
 
 @numba.njit(cache=True, error_model="numpy")
 def _derivatives(kind, X, U, Q, P, T, M, H, D):
+    if kind >= FIRST_MECH_KIND:
+        _cm.derivatives(kind, X, U, Q, P, T, M, H, D)
+        return
     if kind >= FIRST_VALVE_KIND:
         _cv.derivatives(kind, X, U, Q, P, T, M, H, D)
         return
@@ -219,6 +231,31 @@ def _derivatives(kind, X, U, Q, P, T, M, H, D):
                 Q[6, i], Q[3, i], Q[7, i], Q[12, i], Q[13, i])
 
 
+# outputs the compiled kernels evaluate as link sources (netsim.links), by kind: name -> output id
+CHAMBER_OUTPUTS = {"force": 0}
+OUTPUTS = {CHAMBER: CHAMBER_OUTPUTS, _cm.WHEEL: _cm.WHEEL_OUTPUTS}
+
+
+def output_id(kind, name):
+    """The id of output ``name`` of a kernel ``kind`` for :func:`_output`, or
+    -1 if the compiled kernels do not evaluate it (the engine then keeps the
+    numpy kernels for a network linking it)."""
+    return OUTPUTS.get(kind, {}).get(name, -1)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _output(kind, out_id, X, U, Q, P, T, i):
+    """Output ``out_id`` (:data:`OUTPUTS`) of instance ``i`` of a group: its
+    ``outputs`` kernel's value, from its states, inputs, parameters and port
+    node states (the outputs listed read no flows)."""
+    if kind >= FIRST_MECH_KIND:
+        return _cm.output(kind, out_id, X, U, Q, P, T, i)
+    if kind == CHAMBER and out_id == 0:  # BrakeChamber.outputs' force
+        k = 1 if Q[17, i] == 2.0 else 0
+        return Q[0, i] * (X[0, i] - Q[14, i]) - Q[4, i] * X[1 + k, i] - Q[5, i]
+    return math.nan
+
+
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _mat(a, off, rows, n):
     """``a[off : off + rows n]`` as a (rows, n) view (no copy)."""
@@ -227,12 +264,26 @@ def _mat(a, off, rows, n):
 
 # table columns (one row per kernel group), see netsim.assembly.Assembly._compiled_rhs
 _KIND, _SO, _NS, _N, _UO, _NU, _VLO, _NVOL, _PLO, _NP, _FLO, _NF, _PKO, _QO, _NQ = range(15)
+# links table columns (one row per signal link, in evaluation order): the target's input slot, the source
+# state's index (-1 for an output), the source group's row in the table, its instance, its output id
+_LSLOT, _LSTATE, _LGROUP, _LINST, _LOUT = range(5)
+_NLINKCOL = 5
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
-    """dx/dt of the whole network at one point (writes ``dx``)."""
+def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
+    """dx/dt of the whole network at one point (writes ``dx``).
+
+    Signal links (``links``, one row per link in :mod:`netsim.links`'
+    evaluation order) are evaluated after the flows and before the
+    derivatives, as :meth:`netsim.links.LinkPlan.apply`, but into a copy of
+    ``u``: the caller's ``u`` is never written (the integrators pass the
+    same ``u`` to every call of a segment)."""
     G = tab.shape[0]
+    nl = links.shape[0]
+    uw = np.empty(u.size)  # (always a fresh array: one type whether u is writable or not)
+    for k in range(u.size):
+        uw[k] = u[k]
     Pn = np.empty(n_nodes)
     Tn = np.empty(n_nodes)
     for gi in range(G):
@@ -241,7 +292,7 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
             continue
         n = tab[gi, _N]
         X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
         Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
         lo = tab[gi, _VLO]
         _node(tab[gi, _KIND], X, U, Q, _mat(Pn, lo, nvol, n), _mat(Tn, lo, nvol, n))
@@ -260,7 +311,7 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
             continue
         n = tab[gi, _N]
         X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
         Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
         P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
         T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
@@ -273,13 +324,26 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
     for k in range(nfp):
         mn[flow_nodes[k]] -= mf[k]
         hn[flow_nodes[k]] -= hf[k]
+    for k in range(nl):
+        if links[k, _LSTATE] >= 0:
+            v = x[links[k, _LSTATE]]
+        else:
+            gi = links[k, _LGROUP]
+            n = tab[gi, _N]
+            X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+            U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
+            Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+            P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
+            T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+            v = _output(tab[gi, _KIND], links[k, _LOUT], X, U, Q, P, T, links[k, _LINST])
+        uw[links[k, _LSLOT]] = v
     for gi in range(G):
         ns = tab[gi, _NS]
         if ns == 0:
             continue
         n = tab[gi, _N]
         X = _mat(x, tab[gi, _SO], ns, n)
-        U = _mat(u, tab[gi, _UO], tab[gi, _NU], n)
+        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
         Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
         npo = tab[gi, _NP]
         P = _mat(Pg, tab[gi, _PLO], npo, n)
@@ -304,23 +368,23 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
         _derivatives(tab[gi, _KIND], X, U, Q, P, T, M, H, _mat(dx, tab[gi, _SO], ns, n))
 
 
-def _layout_arrays(tab, port_is_flow, q, gather, flow_nodes):
+def _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links):
     """The layout table and index arrays as the contiguous int64 / float64
     arrays the compiled functions are typed for (one signature for all)."""
     i8, c = np.int64, np.ascontiguousarray
     return (c(tab, dtype=i8), c(port_is_flow, dtype=i8), c(q, dtype=np.float64), c(gather, dtype=i8),
-            c(flow_nodes, dtype=i8))
+            c(flow_nodes, dtype=i8), c(np.asarray(links).reshape(-1, _NLINKCOL), dtype=i8))
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes):
+def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
     """:func:`rhs` on states held in the order ``perm`` (an integrator's
     banded ordering): ``x = y[inv]``, ``yp = dx[perm]``, without temporaries.
     Returns False if a derivative is not finite."""
     n = y.size
     for i in range(n):
         x[i] = y[inv[i]]
-    rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
     s = 0.0
     for a in range(n):
         v = dx[perm[a]]
@@ -329,10 +393,10 @@ def rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_
     return math.isfinite(s)
 
 
-def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, perm):
+def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, perm):
     """``f(y, u, yp) -> finite`` calling :func:`rhs_permuted` on the given
     layout and state order (the CVODE path's callback, ``netsim.solver``)."""
-    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     perm = np.ascontiguousarray(perm, dtype=np.int64)
     inv = np.empty_like(perm)
     inv[perm] = np.arange(perm.size)
@@ -341,14 +405,14 @@ def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_state
     n_nodes = int(n_nodes)
 
     def f(y, u, yp):
-        return rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        return rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
 
     return f
 
 
-def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
+def make_rhs(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states):
     """``f(x, u) -> dx`` calling :func:`rhs` on the given layout."""
-    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     n_nodes = int(n_nodes)
 
     f64 = np.float64
@@ -357,7 +421,7 @@ def make_rhs(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states):
         dx = np.empty(n_states)
         if not (x.dtype == f64 and u.dtype == f64 and x.flags.c_contiguous and u.flags.c_contiguous):
             x, u = np.ascontiguousarray(x, dtype=f64), np.ascontiguousarray(u, dtype=f64)
-        rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
         return dx
 
     return f
@@ -419,7 +483,7 @@ _SQRT_EPS = 1.4901161193847656e-08
 
 @numba.njit(cache=True, error_model="numpy")
 def colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
-                     gather, flow_nodes, n_nodes):
+                     gather, flow_nodes, links, n_nodes):
     """Finite-difference Jacobian on the sparsity pattern ``(indptr,
     indices)`` (CSC): one rhs call per column color, steps ``sqrt(eps)
     max(|y_j|, scale_j)`` (as :class:`netsim.solver._ColoredJacobian`);
@@ -429,7 +493,7 @@ def colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, va
         for k in range(color_ptr[c], color_ptr[c + 1]):
             j = color_cols[k]
             yj[j] = y[j] + _SQRT_EPS * max(abs(y[j]), scale[j])
-        rhs(yj, u, Fj, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        rhs(yj, u, Fj, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
         for k in range(color_ptr[c], color_ptr[c + 1]):
             j = color_cols[k]
             dj = yj[j] - y[j]
@@ -530,7 +594,7 @@ def _solve_perm(A, piv, kl, ku, perm, rhs_vec, out, work):
 
 @numba.njit(cache=True, error_model="numpy")
 def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes,
-                 n_nodes, max_steps, jac_reuse, indptr, indices, color_ptr, color_cols, perm, kl, ku, h_keep):
+                 links, n_nodes, max_steps, jac_reuse, indptr, indices, color_ptr, color_cols, perm, kl, ku, h_keep):
     """One segment of the stiff Rosenbrock 2(3) method of Shampine and Reichelt
     (MATLAB's ``ode23s``; SIAM J. Sci. Comput. 18, 1997), L-stable, on the
     compiled right-hand side :func:`rhs`.
@@ -574,7 +638,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     vals, W, piv, inv = _linear_work(n, perm, indices.size)
     nf = 0
     nj = 0
-    rhs(y, u, F0, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    rhs(y, u, F0, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
     nf += 1
     h = h0
     steps = 0
@@ -592,7 +656,7 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
             return Y, -1, nf, nj, h, io
         if new_jac:
             colored_jacobian(y, u, F0, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
-                             port_is_flow, q, gather, flow_nodes, n_nodes)
+                             port_is_flow, q, gather, flow_nodes, links, n_nodes)
             nf += color_ptr.size - 1
             nj += 1
             h_lu = -1.0
@@ -610,14 +674,14 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
         _solve_perm(W, piv, kl, ku, perm, F0, k1, work)
         for i in range(n):
             yn[i] = y[i] + 0.5 * h * k1[i]
-        rhs(yn, u, F1, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        rhs(yn, u, F1, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
         for i in range(n):
             yj[i] = F1[i] - k1[i]
         _solve_perm(W, piv, kl, ku, perm, yj, k2, work)
         for i in range(n):
             k2[i] += k1[i]
             yn[i] = y[i] + h * k2[i]
-        rhs(yn, u, F2, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+        rhs(yn, u, F2, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
         nf += 2
         for i in range(n):
             yj[i] = F2[i] - e32 * (k2[i] - F1[i]) - 2.0 * (k1[i] - F0[i])
@@ -665,12 +729,12 @@ def rosenbrock23(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is
     return Y, 0, nf, nj, h, io
 
 
-def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
+def make_integrator(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, structure):
     """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
     one segment of :func:`rosenbrock23` on the given layout, without any Python
     per step. ``structure`` is :func:`netsim.solver.jacobian_structure`'s
     ``(indptr, indices, color_ptr, color_cols, perm, bandwidth)``."""
-    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
@@ -678,18 +742,18 @@ def make_integrator(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states,
         c = np.ascontiguousarray
         return rosenbrock23(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
                             float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step),
-                            float(h0), tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps),
+                            float(h0), tab, port_is_flow, q, gather, flow_nodes, links, int(n_nodes), int(max_steps),
                             int(jac_reuse), indptr, indices, color_ptr, color_cols, perm, kl, ku, H_KEEP)
 
     return integrate
 
 
-def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
+def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, structure):
     """``jac(x, f0, u) -> J`` (dense ``(n, n)``): the colored finite-difference
     Jacobian of :func:`colored_jacobian` on the given layout (the same steps
     and columns as :class:`netsim.solver._ColoredJacobian`'s batched numpy
     evaluation, one compiled rhs call per color)."""
-    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     indptr, indices, color_ptr, color_cols, _, _ = structure
     n = int(n_states)
     cols = np.repeat(np.arange(n), np.diff(indptr))
@@ -701,7 +765,7 @@ def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, s
         c = np.ascontiguousarray
         colored_jacobian(c(x, dtype=np.float64), c(u, dtype=np.float64), c(f0, dtype=np.float64),
                          c(scale, dtype=np.float64), indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
-                         port_is_flow, q, gather, flow_nodes, int(n_nodes))
+                         port_is_flow, q, gather, flow_nodes, links, int(n_nodes))
         J = np.zeros((n, n))
         J[indices, cols] = vals
         return J
@@ -761,7 +825,7 @@ def _wrms(v, w):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, n_nodes,
+def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes,
         max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku, newton_tol_in):
     """One segment of the variable-order (1-5) numerical differentiation
     formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
@@ -828,10 +892,10 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         io += 1
     if io >= n_out:
         return Y, 0, nf, nj, h0, io
-    rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+    rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
     nf += 1
     colored_jacobian(x0, u, f, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
-                     gather, flow_nodes, n_nodes)
+                     gather, flow_nodes, links, n_nodes)
     nf += color_ptr.size - 1
     nj += 1
     h_abs = min(h0, max_step, t_end - t)
@@ -898,7 +962,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
                 converged = False
                 k = 0
                 while k < _NEWTON_MAXITER:
-                    rhs(y_new, u, f, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+                    rhs(y_new, u, f, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
                     nf += 1
                     finite = True
                     for i in range(n):
@@ -927,9 +991,9 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
                 if not converged:
                     if current_jac:
                         break
-                    rhs(yp, u, f0j, tab, port_is_flow, q, gather, flow_nodes, n_nodes)
+                    rhs(yp, u, f0j, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
                     colored_jacobian(yp, u, f0j, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab,
-                                     port_is_flow, q, gather, flow_nodes, n_nodes)
+                                     port_is_flow, q, gather, flow_nodes, links, n_nodes)
                     nf += color_ptr.size
                     nj += 1
                     lu_ok = False
@@ -1007,10 +1071,10 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
 
 
 
-def make_ndf(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, structure):
+def make_ndf(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, structure):
     """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
     one segment of :func:`ndf` on the given layout (as :func:`make_integrator`)."""
-    tab, port_is_flow, q, gather, flow_nodes = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes)
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
@@ -1018,7 +1082,7 @@ def make_ndf(tab, port_is_flow, q, gather, flow_nodes, n_nodes, n_states, struct
         c = np.ascontiguousarray
         return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
                    float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step), float(h0),
-                   tab, port_is_flow, q, gather, flow_nodes, int(n_nodes), int(max_steps), indptr, indices,
+                   tab, port_is_flow, q, gather, flow_nodes, links, int(n_nodes), int(max_steps), indptr, indices,
                    color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL)
 
     return integrate

@@ -118,6 +118,16 @@ class Vehicle(Component):
         return {"v": self.params.speed, "s": 0.0, "a_f": 0.0}
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel (:mod:`components._compiled_mech`),
+        or None for a subclass with other equations."""
+        from . import _compiled, _compiled_mech
+
+        if not _compiled.same_kernels(g.cls, Vehicle, ("_loads", "_force")):
+            return None
+        return _compiled_mech.vehicle(g)
+
+    @classmethod
     def _loads(cls, g, x):
         q = g.p
         W = q.mass * G

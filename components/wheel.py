@@ -155,6 +155,16 @@ class Wheel(Component):
         return {"omega": p.speed / p.radius, "e_brake": 0.0, "e_tyre": 0.0}
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel (:mod:`components._compiled_mech`),
+        or None for a subclass with other equations."""
+        from . import _compiled, _compiled_mech
+
+        if not _compiled.same_kernels(g.cls, Wheel, ("_tyre", "_brake")):
+            return None
+        return _compiled_mech.wheel(g)
+
+    @classmethod
     def _tyre(cls, g, x, P, T):
         q = g.p
         v, fz = P["road"], T["road"]

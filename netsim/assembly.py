@@ -366,9 +366,9 @@ class Assembly:
         with ``derivatives=False`` (outputs only) ``dx`` is None and the
         ``derivatives`` kernels are not run.
         """
-        if x.ndim == 1 and not want_outputs and self.links is None:
+        if x.ndim == 1 and not want_outputs and (self.links is None or self._has_crhs()):
             return self._evaluate1(x, u)
-        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64 and self.links is None:
+        if x.ndim == 2 and not want_outputs and self.compiled and x.shape[0] <= 64:
             c = self._crhs
             if c is False:
                 c = self._crhs = self._compiled_rhs()
@@ -440,6 +440,15 @@ class Assembly:
             dx = None
         return (dx, outputs) if want_outputs else dx
 
+    def _has_crhs(self):
+        """True if single-point evaluations run on the compiled rhs (which
+        evaluates the links itself; the numpy single-point path does not)."""
+        if not self.compiled:
+            return False
+        if self._crhs is False:
+            self._crhs = self._compiled_rhs()
+        return self._crhs is not None
+
     def _single(self):
         """Work arrays of a single-point evaluation and, built once, every
         kernel argument as a view of them: a right-hand-side call copies x and
@@ -486,10 +495,14 @@ class Assembly:
         offset, inputs, first node of its volume ports, volume ports, first
         slot in the gathered port states, ports, first flow slot, flow ports,
         offset in ``port_is_flow``, offset in the flat parameters, parameter
-        rows (all slices state-/port-major, instance fastest).
+        rows (all slices state-/port-major, instance fastest); and the signal
+        links (:mod:`netsim.links`) as a table with one row per link, in
+        evaluation order: target input slot, source state index (-1 for an
+        output variable), source group row, instance and the backend's output
+        id (``backend.output_id(kind, name)``); a link from an output the
+        backend does not evaluate (id -1) keeps the whole network on the
+        numpy kernels.
         """
-        if getattr(self, "links", None) is not None:
-            return None  # the compiled kernels know no signal links (netsim.links): the numpy path evaluates them
         if not all(callable(getattr(g.cls, "compiled", None)) for g in self.groups):
             return None
         specs = []
@@ -514,10 +527,31 @@ class Assembly:
             qs.append(Q.ravel())
             qo += Q.size
             pko += len(ports)
+        links = self._compiled_links(specs)
+        if links is None:
+            return None
         layout = (np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
-                  self._gather, self._flow_nodes, self.n_nodes, self.n_states)
+                  self._gather, self._flow_nodes, links, self.n_nodes, self.n_states)
         self._compiled_layout = (specs[0][0], layout)
         return specs[0][0].make_rhs(*layout)
+
+    def _compiled_links(self, specs):
+        """The links table of :meth:`_compiled_rhs` (``(n_links, 5)`` int), or
+        None if a link's source is an output the compiled backend does not
+        evaluate."""
+        plan = getattr(self, "links", None)
+        if plan is None:
+            return np.zeros((0, 5), dtype=np.int64)
+        row = {id(g): k for k, g in enumerate(self.groups)}
+        out = []
+        for g, i, xi, vname, slot, *_ in plan.items:
+            k = row[id(g)]
+            backend, kind, _ = specs[k]
+            oid = -1 if xi is not None else getattr(backend, "output_id", lambda *a: -1)(kind, vname)
+            if xi is None and oid < 0:
+                return None
+            out.append([slot, -1 if xi is None else xi, k, i, oid])
+        return np.array(out, dtype=np.int64).reshape(-1, 5)
 
     def _compiled_maker(self, name):
         """The compiled backend's ``name`` function (``make_...``) and the

@@ -386,9 +386,11 @@ class _CompiledStepper:
     def __init__(self, asm, method, rtol, atol_vec, max_step):
         self.integ = asm.compiled_integrator(method)
         if self.integ is None:
-            why = " (it has signal links, net.link)" if asm.links is not None else ""
+            why = (" (or it has signal links, net.link, from outputs the compiled kernels do not evaluate)"
+                   if asm.links is not None else "")
             raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
-                             f"(components._compiled) and no signal links; {asm.network.name!r} has not{why}")
+                             f"(components._compiled) and only signal links they evaluate; "
+                             f"{asm.network.name!r} has not{why}")
         self.method = method
         self.asm, self.rtol, self.atol, self.max_step = asm, rtol, atol_vec, max_step
 

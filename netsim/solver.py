@@ -251,10 +251,11 @@ def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
     networks with a compiled right-hand side and piecewise-constant inputs."""
     integ = asm.compiled_integrator(method)
     if integ is None:
-        why = (" (it has signal links, net.link, which the compiled kernels do not evaluate)"
-               if asm.links is not None else " has not")
+        why = (" (or it has signal links, net.link, from outputs the compiled kernels do not evaluate)"
+               if asm.links is not None else "")
         raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
-                         f"(components._compiled) and no signal links; {asm.network.name!r}{why}")
+                         f"(components._compiled) and only signal links they evaluate; {asm.network.name!r} "
+                         f"has not{why}")
     messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
 
     def integrate(fun, a, b, x0, t_eval):
