@@ -27,13 +27,24 @@ component                 kind   compiled when
 ``SolenoidModulator``     9      always (:mod:`._compiled_flow`)
 ``RelayValve``            10     any ``thermal`` (:mod:`._compiled_valves`)
 ``FootValve``             11     any ``thermal`` (:mod:`._compiled_valves`)
+``Wheel``                 20     always (:mod:`._compiled_mech`)
+``Vehicle``               21     any ``trailer`` (:mod:`._compiled_mech`)
 ========================  =====  ==============================================
 
 Subclasses use their base's kernel only if they redefine none of the
 methods its equations come from (:func:`same_kernels`); groups on a
-linearization branch (``g.branch``) and networks with signal links run on
-the numpy kernels. So do the layouts with a ``TrailerRelayModulator`` or a
-lowpass line.
+linearization branch (``g.branch``) run on the numpy kernels. So do the
+layouts with a ``TrailerRelayModulator`` or a lowpass line.
+
+Signal links (:mod:`netsim.links`) are evaluated by :func:`rhs` from a
+links table (``Assembly._compiled_rhs``: target slot, source state or
+source group, instance and output id), after the flows and before the
+derivatives as the numpy path, into a copy of the inputs (the caller's
+``u`` is not written; :func:`linked_inputs` returns that copy). A link's
+source is a state or one of the outputs in :data:`OUTPUTS`
+(``BrakeChamber.force``, ``Wheel.tyre_force``: outputs of states,
+inputs, parameters and port node states); a link from any other output
+keeps the network on the numpy kernels.
 
 The protocol (``netsim.assembly``): a component class's ``compiled(g)``
 returns ``(backend, kind, Q)`` with this module as ``backend``, the kind
@@ -271,19 +282,10 @@ _NLINKCOL = 5
 
 
 @numba.njit(cache=True, error_model="numpy")
-def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
-    """dx/dt of the whole network at one point (writes ``dx``).
-
-    Signal links (``links``, one row per link in :mod:`netsim.links`'
-    evaluation order) are evaluated after the flows and before the
-    derivatives, as :meth:`netsim.links.LinkPlan.apply`, but into a copy of
-    ``u``: the caller's ``u`` is never written (the integrators pass the
-    same ``u`` to every call of a segment)."""
+def _node_states(x, uw, tab, q, gather, n_nodes):
+    """Every group's ``node`` kernel, then the port states gathered per
+    group and port: ``(Pg, Tg)``."""
     G = tab.shape[0]
-    nl = links.shape[0]
-    uw = np.empty(u.size)  # (always a fresh array: one type whether u is writable or not)
-    for k in range(u.size):
-        uw[k] = u[k]
     Pn = np.empty(n_nodes)
     Tn = np.empty(n_nodes)
     for gi in range(G):
@@ -302,6 +304,60 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
     for k in range(ng):
         Pg[k] = Pn[gather[k]]
         Tg[k] = Tn[gather[k]]
+    return Pg, Tg
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _apply_links(x, uw, tab, q, Pg, Tg, links):
+    """Each link's source value (a state, or :func:`_output` of its group on
+    the port states ``Pg, Tg``) into its target's slot of ``uw``, in the
+    table's order (a chained link reads the inputs written before it)."""
+    for k in range(links.shape[0]):
+        if links[k, _LSTATE] >= 0:
+            v = x[links[k, _LSTATE]]
+        else:
+            gi = links[k, _LGROUP]
+            n = tab[gi, _N]
+            X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+            U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
+            Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+            P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
+            T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+            v = _output(tab[gi, _KIND], links[k, _LOUT], X, U, Q, P, T, links[k, _LINST])
+        uw[links[k, _LSLOT]] = v
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _copy(u):
+    """``u`` as a fresh writable array (one type whether ``u`` is writable or not)."""
+    uw = np.empty(u.size)
+    for k in range(u.size):
+        uw[k] = u[k]
+    return uw
+
+
+@numba.njit(cache=True, error_model="numpy")
+def linked_inputs(x, u, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
+    """The input vector the derivatives of :func:`rhs` see at ``(x, u)``: a
+    copy of ``u`` with every link's value in its target's slot."""
+    uw = _copy(u)
+    Pg, Tg = _node_states(x, uw, tab, q, gather, n_nodes)
+    _apply_links(x, uw, tab, q, Pg, Tg, links)
+    return uw
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
+    """dx/dt of the whole network at one point (writes ``dx``).
+
+    Signal links (``links``, one row per link in :mod:`netsim.links`'
+    evaluation order) are evaluated after the flows and before the
+    derivatives, as :meth:`netsim.links.LinkPlan.apply`, but into a copy of
+    ``u`` (:func:`_apply_links`): the caller's ``u`` is never written (the
+    integrators pass the same ``u`` to every call of a segment)."""
+    G = tab.shape[0]
+    uw = _copy(u)
+    Pg, Tg = _node_states(x, uw, tab, q, gather, n_nodes)
     nfp = flow_nodes.size
     mf = np.empty(nfp)
     hf = np.empty(nfp)
@@ -324,19 +380,7 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
     for k in range(nfp):
         mn[flow_nodes[k]] -= mf[k]
         hn[flow_nodes[k]] -= hf[k]
-    for k in range(nl):
-        if links[k, _LSTATE] >= 0:
-            v = x[links[k, _LSTATE]]
-        else:
-            gi = links[k, _LGROUP]
-            n = tab[gi, _N]
-            X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-            U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-            Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-            P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
-            T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
-            v = _output(tab[gi, _KIND], links[k, _LOUT], X, U, Q, P, T, links[k, _LINST])
-        uw[links[k, _LSLOT]] = v
+    _apply_links(x, uw, tab, q, Pg, Tg, links)
     for gi in range(G):
         ns = tab[gi, _NS]
         if ns == 0:
@@ -406,6 +450,21 @@ def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, 
 
     def f(y, u, yp):
         return rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
+
+    return f
+
+
+def make_linked_inputs(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states):
+    """``f(x, u) -> u_linked`` calling :func:`linked_inputs` on the given layout
+    (the link values the compiled rhs uses; for checks against
+    :meth:`netsim.links.LinkPlan.apply`)."""
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
+    n_nodes = int(n_nodes)
+
+    def f(x, u):
+        c = np.ascontiguousarray
+        return linked_inputs(c(x, dtype=np.float64), c(u, dtype=np.float64), tab, port_is_flow, q, gather,
+                             flow_nodes, links, n_nodes)
 
     return f
 

@@ -217,25 +217,26 @@ def test_pickled_networks_and_assemblies_keep_their_links():
     _same_run(net.simulate(0.05, output_step=1e-3), back.simulate(0.05, output_step=1e-3))
 
 
-def test_compiled_paths_do_not_skip_links(monkeypatch):
-    """A network of compiled components with a link: the compiled whole-network
-    kernel does not evaluate links, so the assembly must not use it (the
-    numpy path evaluates them) and Rosenbrock23 must refuse with a clear error
-    instead of integrating the model without its links."""
+def test_compiled_paths_do_not_skip_links():
+    """The compiled whole-network kernel evaluates links from states and from
+    the outputs its backend lists (components._compiled.OUTPUTS: the chamber's
+    force, the wheel's tyre force); a link from any other output must keep
+    the network on the numpy kernels (which evaluate it) and Rosenbrock23
+    must refuse with a clear error instead of integrating the model without
+    its links. Vehicle.force (the sum of the tyre forces, read from the node
+    flows) is such an output: linked into a wheel's push force (same unit),
+    the network has no compiled rhs. (The values of compiled links against
+    the numpy path: tests/test_compiled_mech.py.)"""
+    asm = _rig().assemble()
+    assert asm.links is not None and asm._compiled_rhs() is not None  # chamber.force -> wheel.push_force
     net = netsim.Network("lk")
-    net.add(Reservoir("tank", volume=1e-3, pressure=800e3))
-    net.add(Orifice("o", area=5e-6))
-    net.add(Atmosphere("atm"))
-    net.add(BrakeChamber.type24("ch"))
-    net.add(Orifice("o2", area=5e-6))
-    net.add(Supply("s", pressure=800e3))
-    net.connect("tank.port", "o.a"); net.connect("o.b", "atm.port")
-    net.connect("s.port", "o2.a"); net.connect("o2.b", "ch.port")
+    net.add(Vehicle("car", front_wheels=1, rear_wheels=1, speed=10.0))
+    net.add(Wheel("w1", speed=10.0))
+    net.add(Wheel("w2", speed=9.0))
+    net.connect("w1.road", "car.front")
+    net.connect("w2.road", "car.rear")
     assert net.assemble()._compiled_rhs() is not None  # without the link: all compiled
-    # no compiled component declares a link input (Wheel's is numpy only): let Supply's pressure be one
-    # here, so that a network of compiled components gets a link (tank.p [Pa] -> s.pressure [Pa])
-    monkeypatch.setattr(Supply, "link_inputs", ("pressure",), raising=False)
-    net.link("tank.p", "s.pressure")
+    net.link("car.force", "w1.push_force")
     asm = net.assemble()
     assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
     with pytest.raises(netsim.InputError, match="signal links"):
