@@ -42,9 +42,11 @@ source group, instance and output id), after the flows and before the
 derivatives as the numpy path, into a copy of the inputs (the caller's
 ``u`` is not written; :func:`linked_inputs` returns that copy). A link's
 source is a state or one of the outputs in :data:`OUTPUTS`
-(``BrakeChamber.force``, ``Wheel.tyre_force``: outputs of states,
-inputs, parameters and port node states); a link from any other output
-keeps the network on the numpy kernels.
+(``BrakeChamber.force``, every ``Wheel`` output, the ``Vehicle``'s loads:
+outputs of states, inputs, parameters and port node states); a link from
+any other output keeps the network on the numpy kernels. The same outputs
+are what :func:`variables` evaluates for sampled controllers
+(``Assembly.compiled_variables``).
 
 The protocol (``netsim.assembly``): a component class's ``compiled(g)``
 returns ``(backend, kind, Q)`` with this module as ``backend``, the kind
@@ -244,7 +246,7 @@ def _derivatives(kind, X, U, Q, P, T, M, H, D):
 
 # outputs the compiled kernels evaluate as link sources (netsim.links), by kind: name -> output id
 CHAMBER_OUTPUTS = {"force": 0}
-OUTPUTS = {CHAMBER: CHAMBER_OUTPUTS, _cm.WHEEL: _cm.WHEEL_OUTPUTS}
+OUTPUTS = {CHAMBER: CHAMBER_OUTPUTS, _cm.WHEEL: _cm.WHEEL_OUTPUTS, _cm.VEHICLE: _cm.VEHICLE_OUTPUTS}
 
 
 def output_id(kind, name):
@@ -450,6 +452,42 @@ def make_rhs_permuted(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, 
 
     def f(y, u, yp):
         return rhs_permuted(y, u, yp, inv, perm, x, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
+
+    return f
+
+
+@numba.njit(cache=True, error_model="numpy")
+def variables(x, u, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, req):
+    """Output variables at ``(x, u)``: for each row ``(group row, instance,
+    output id)`` of ``req`` the :func:`_output` value, with the links
+    evaluated first (as the numpy path's outputs see them)."""
+    uw = _copy(u)
+    Pg, Tg = _node_states(x, uw, tab, q, gather, n_nodes)
+    _apply_links(x, uw, tab, q, Pg, Tg, links)
+    out = np.empty(req.shape[0])
+    for k in range(req.shape[0]):
+        gi = req[k, 0]
+        n = tab[gi, _N]
+        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
+        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
+        T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+        out[k] = _output(tab[gi, _KIND], req[k, 2], X, U, Q, P, T, req[k, 1])
+    return out
+
+
+def make_variables(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, req):
+    """``f(x, u) -> values`` calling :func:`variables` for the requests ``req``
+    (rows ``(group row, instance, output id)``) on the given layout."""
+    tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
+    req = np.ascontiguousarray(np.asarray(req).reshape(-1, 3), dtype=np.int64)
+    n_nodes = int(n_nodes)
+
+    def f(x, u):
+        c = np.ascontiguousarray
+        return variables(c(x, dtype=np.float64), c(u, dtype=np.float64), tab, port_is_flow, q, gather, flow_nodes,
+                         links, n_nodes, req)
 
     return f
 

@@ -15,8 +15,9 @@ a kernel group.
 ======================  =====  ================================================
 component               kind   compiled when
 ======================  =====  ================================================
-``Wheel``               20     always (link source output: ``tyre_force``)
-``Vehicle``             21     any ``trailer``
+``Wheel``               20     always (every output, :data:`WHEEL_OUTPUTS`)
+``Vehicle``             21     any ``trailer`` (the outputs of its states,
+                               :data:`VEHICLE_OUTPUTS`)
 ======================  =====  ================================================
 
 The equations are the numpy kernels' (the reference), in the same order of
@@ -52,22 +53,36 @@ WHEEL_PARAMS = ("radius", "v_eps", "c1", "c2", "c3", "brake_gain", "slack_length
                 "stick_time")
 """Parameter rows of the Wheel kernel."""
 _WR, _WVE, _WC1, _WC2, _WC3, _WG, _WL, _WJ, _WSV, _WST = range(10)
-WHEEL_OUTPUTS = {"tyre_force": 0}
-"""Wheel outputs the compiled kernel evaluates for links (name: output id)."""
+WHEEL_OUTPUTS = {name: k for k, name in enumerate(("slip", "mu", "tyre_force", "brake_torque", "brake_capacity",
+                                                     "speed", "decel", "normal_load"))}
+"""Wheel outputs the compiled kernel evaluates (name: output id), all of
+:meth:`~components.wheel.Wheel.outputs`: for links and for the variables
+sampled controllers read (``ThresholdABS``: slip and decel)."""
+VEHICLE_OUTPUTS = {"load_front": 0, "load_rear": 1, "load_trailer": 2, "kinetic_energy": 3}
+"""Vehicle outputs the compiled kernel evaluates (its states' functions; not
+``accel``, ``decel``, ``force``: sums of the wheels' flows)."""
 
 
 @numba.njit(**_JIT)
-def _tyre_force(X, Q, P, T, i):
-    """Wheel._tyre for instance i: the tyre force mu F_z [N]."""
+def _tyre(X, Q, P, T, i):
+    """Wheel._tyre for instance i: (slip, mu, tyre force mu F_z [N])."""
     slip = slip_scalar(P[0, i], X[0, i], Q[_WR, i], Q[_WVE, i])
     mu = mu_scalar(slip, Q[_WC1, i], Q[_WC2, i], Q[_WC3, i])
-    return mu * T[0, i]
+    return slip, mu, mu * T[0, i]
+
+
+@numba.njit(**_JIT)
+def _brake(X, U, Q, fx, i):
+    """Wheel._brake for instance i: (capacity [N m], friction torque [N m])."""
+    rod = U[0, i]
+    cap = Q[_WG, i] * Q[_WL, i] * (0.0 if rod < 0.0 else rod)  # (NaN passes through, as np.maximum)
+    return cap, _karnopp(Q[_WR, i] * fx, X[0, i], Q[_WJ, i], cap, Q[_WSV, i], Q[_WST, i])
 
 
 @numba.njit(**_JIT)
 def _wheel_flows(X, Q, P, T, M, H):
     for i in range(M.shape[1]):
-        M[0, i] = _tyre_force(X, Q, P, T, i)
+        M[0, i] = _tyre(X, Q, P, T, i)[2]
         H[0, i] = 0.0
 
 
@@ -77,9 +92,7 @@ def _wheel_derivatives(X, U, Q, P, M, D):
         fx = M[0, i]
         w = X[0, i]
         r = Q[_WR, i]
-        rod = U[0, i]
-        cap = Q[_WG, i] * Q[_WL, i] * (0.0 if rod < 0.0 else rod)  # (NaN passes through, as np.maximum)
-        tf = _karnopp(r * fx, w, Q[_WJ, i], cap, Q[_WSV, i], Q[_WST, i])
+        tf = _brake(X, U, Q, fx, i)[1]
         D[0, i] = (r * fx - tf) / Q[_WJ, i]
         D[1, i] = tf * w
         D[2, i] = fx * (P[0, i] - w * r)
@@ -99,23 +112,34 @@ def _pos(a):
 
 
 @numba.njit(**_JIT)
+def _loads(X, Q, i):
+    """Vehicle._loads for instance i: normal load per front, rear, trailer wheel [N]
+    (the trailer's NaN without ``trailer``)."""
+    mass = Q[_VM, i]
+    ff, tf = Q[_VFF, i], Q[_VTF, i]
+    W = mass * G
+    dF = -mass * X[2, i] * Q[_VH, i] / Q[_VL, i]
+    rear0 = 1.0 - ff - tf
+    share = rear0 / (1.0 - ff)
+    front = _pos(ff * W + dF) / Q[_VNF, i]
+    rear = _pos(rear0 * W - share * dF) / Q[_VNR, i]
+    trailer = _pos(tf * W - (1.0 - share) * dF) / Q[_VNT, i] if Q[_VTRAILER, i] != 0.0 else math.nan
+    return front, rear, trailer
+
+
+@numba.njit(**_JIT)
 def _vehicle_node(X, Q, P, T):
     """Vehicle.node_state: the speed and Vehicle._loads per axle port."""
     for i in range(P.shape[1]):
-        mass = Q[_VM, i]
-        ff, tf = Q[_VFF, i], Q[_VTF, i]
-        W = mass * G
-        dF = -mass * X[2, i] * Q[_VH, i] / Q[_VL, i]
-        rear0 = 1.0 - ff - tf
-        share = rear0 / (1.0 - ff)
+        front, rear, trailer = _loads(X, Q, i)
         v = X[0, i]
         P[0, i] = v
         P[1, i] = v
-        T[0, i] = _pos(ff * W + dF) / Q[_VNF, i]
-        T[1, i] = _pos(rear0 * W - share * dF) / Q[_VNR, i]
+        T[0, i] = front
+        T[1, i] = rear
         if Q[_VTRAILER, i] != 0.0:
             P[2, i] = v
-            T[2, i] = _pos(tf * W - (1.0 - share) * dF) / Q[_VNT, i]
+            T[2, i] = trailer
 
 
 @numba.njit(**_JIT)
@@ -153,10 +177,30 @@ def derivatives(kind, X, U, Q, P, T, M, H, D):
 
 @numba.njit(cache=True, error_model="numpy")
 def output(kind, out_id, X, U, Q, P, T, i):
-    """Output ``out_id`` of instance ``i`` (:data:`WHEEL_OUTPUTS`); NaN for an
+    """Output ``out_id`` of instance ``i`` (:data:`WHEEL_OUTPUTS`,
+    :data:`VEHICLE_OUTPUTS`), as the numpy ``outputs`` kernels; NaN for an
     unknown one (the engine only asks for those listed)."""
-    if kind == WHEEL and out_id == 0:
-        return _tyre_force(X, Q, P, T, i)
+    if kind == WHEEL:
+        slip, mu, fx = _tyre(X, Q, P, T, i)
+        if out_id <= 2:
+            return (slip, mu, fx)[out_id]
+        if out_id == 5:
+            return X[0, i] * Q[_WR, i]
+        if out_id == 7:
+            return T[0, i]
+        cap, tf = _brake(X, U, Q, fx, i)
+        if out_id == 3:
+            return tf
+        if out_id == 4:
+            return cap
+        if out_id == 6:
+            r = Q[_WR, i]
+            return -(r * fx - tf) / Q[_WJ, i] * r
+    elif kind == VEHICLE:
+        if out_id <= 2:
+            return _loads(X, Q, i)[out_id]
+        if out_id == 3:
+            return 0.5 * Q[_VM, i] * X[0, i] ** 2
     return math.nan
 
 

@@ -204,7 +204,7 @@ class Assembly:
         self._crhs = False  # the compiled rhs: False = not tried yet, None = not available
 
     # runtime caches, rebuilt on demand: not pickled (the compiled rhs is a closure)
-    _RUNTIME = ("_crhs", "_one", "_compiled_layout", "_solver_cache")
+    _RUNTIME = ("_crhs", "_one", "_compiled_layout", "_compiled_kinds", "_solver_cache")
 
     def __getstate__(self):
         state = {k: v for k, v in self.__dict__.items() if k not in self._RUNTIME}
@@ -533,6 +533,7 @@ class Assembly:
         layout = (np.array(rows), np.array(port_is_flow + [0]), np.concatenate(qs + [np.zeros(1)]),
                   self._gather, self._flow_nodes, links, self.n_nodes, self.n_states)
         self._compiled_layout = (specs[0][0], layout)
+        self._compiled_kinds = [kind for _, kind, _ in specs]
         return specs[0][0].make_rhs(*layout)
 
     def _compiled_links(self, specs):
@@ -595,6 +596,27 @@ class Assembly:
         Jacobian."""
         m = self._compiled_maker("make_jacobian") if self.compiled else None
         return None if m is None else m[0](*m[1], structure=self._structure())
+
+    def compiled_variables(self, names):
+        """``f(x, u) -> values``: the output variables ``names`` (as in
+        :meth:`evaluate`'s outputs, links applied) at one point, evaluated by
+        the compiled backend (``make_variables``), or None if any of them is
+        an output it does not evaluate (or without a compiled rhs, or with
+        ``compiled = False``). Used by sampled controllers' reads."""
+        m = self._compiled_maker("make_variables") if self.compiled else None
+        if m is None:
+            return None
+        where = {c.name: (k, i) for k, g in enumerate(self.groups) for i, c in enumerate(g.components)}
+        backend = self._compiled_layout[0]
+        req = []
+        for name in names:
+            cname, vname = name.split(".")
+            k, i = where[cname]
+            oid = backend.output_id(self._compiled_kinds[k], vname)
+            if oid < 0:
+                return None
+            req.append((k, i, oid))
+        return m[0](*m[1], req=np.array(req, dtype=np.int64).reshape(-1, 3))
 
     def _evaluate1(self, x, u):
         """:meth:`evaluate` at one point, on the work arrays of :meth:`_single`

@@ -502,15 +502,24 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
                if method in _COMPILED_METHODS
                else _ScipyStepper(asm, method, rtol, atol * asm.state_scale, max_step))
 
+    # the variables the controllers read, from the compiled backend if it evaluates them all (a few us
+    # instead of every group's numpy outputs kernel)
+    read_vars = sorted({r for b in bound for r in b.read_var})
+    fast_read = asm.compiled_variables(read_vars) if read_vars else None
+
     def read(b, t, x, u, cache):
         vals = {r: float(x[i]) for r, i in b.read_state}
         vals.update((r, float(u[i])) for r, i in b.read_input)
         if b.read_var:
             if "outs" not in cache:
                 with np.errstate(all="ignore"):
-                    _, cache["outs"] = asm.evaluate(x[None, :], u[None, :].copy(), want_outputs=True)
+                    if fast_read is not None:
+                        cache["outs"] = dict(zip(read_vars, fast_read(x, u).tolist()))
+                    else:
+                        _, outs = asm.evaluate(x[None, :], u[None, :].copy(), want_outputs=True)
+                        cache["outs"] = {r: outs[r][0] for r in read_vars}
             for r in b.read_var:
-                vals[r] = float(cache["outs"][r][0])
+                vals[r] = float(cache["outs"][r])
         return vals
 
     ts, xs = [], []

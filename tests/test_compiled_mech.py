@@ -19,6 +19,7 @@ import pytest
 import netsim
 from components import Supply, Vehicle, Wheel
 from components import _compiled
+from components import _compiled_mech as _cm
 from components.tyre import peak_friction, surface
 from layouts import stopping
 
@@ -85,13 +86,21 @@ def _random_point(net, asm, rng, k):
 
 
 def _compare(net, n_points=30, seed=0):
-    """Compiled rhs, link values and the caller's u against the numpy path at
-    ``n_points`` random points; returns the sampled slips (for coverage)."""
+    """Compiled rhs, link values, the caller's u and the compiled output
+    variables (every wheel output, the vehicle's loads and kinetic energy,
+    the chambers' force: what links and sampled controllers read) against
+    the numpy path at ``n_points`` random points; returns the sampled slips
+    (for coverage)."""
     asm = net.assemble()
     assert asm.links is not None and asm._compiled_rhs() is not None
     backend, layout = asm._compiled_layout
     linked = backend.make_linked_inputs(*layout)
     slots = [item[4] for item in asm.links.items]
+    names = [f"{w}.{v}" for w in net.meta["stopping"]["wheels"] for v in _cm.WHEEL_OUTPUTS]
+    names += [f"vehicle.{v}" for v in ("load_front", "load_rear", "kinetic_energy")]
+    names += [f"{c.name}.force" for c in net.components.values() if c.__class__.__name__ == "BrakeChamber"]
+    read = asm.compiled_variables(names)
+    assert asm.compiled_variables(names + ["vehicle.decel"]) is None  # a sum of flows: numpy only
     rng = np.random.default_rng(seed)
     slips = []
     for k in range(n_points):
@@ -110,6 +119,7 @@ def _compare(net, n_points=30, seed=0):
         np.testing.assert_allclose(ul[slots], u_ref[slots], rtol=1e-12, atol=0.0)
         others = np.setdiff1d(np.arange(u.size), slots)
         np.testing.assert_array_equal(ul[others], u[others])
+        np.testing.assert_allclose(read(x, u), [out[n] for n in names], rtol=1e-12, atol=1e-300)
         slips += [out[f"{w}.slip"] for w in net.meta["stopping"]["wheels"]]
     return np.array(slips)
 
