@@ -26,6 +26,7 @@ bench: $(STAMP)  ## benchmarks (print tables and JSON; issue 6 targets, see benc
 	$(BIN)/python benchmarks/compiled_flow.py
 	$(BIN)/python benchmarks/valves.py
 	$(BIN)/python benchmarks/abs_cycling.py
+	$(BIN)/python benchmarks/stopping.py
 	$(BIN)/python benchmarks/sweep.py
 
 clean:

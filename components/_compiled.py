@@ -310,6 +310,18 @@ def _node_states(x, uw, tab, q, gather, n_nodes):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _group_output(x, uw, tab, q, Pg, Tg, gi, inst, out_id):
+    """:func:`_output` ``out_id`` of instance ``inst`` of the group in table row ``gi``."""
+    n = tab[gi, _N]
+    X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
+    U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
+    Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+    P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
+    T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+    return _output(tab[gi, _KIND], out_id, X, U, Q, P, T, inst)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _apply_links(x, uw, tab, q, Pg, Tg, links):
     """Each link's source value (a state, or :func:`_output` of its group on
     the port states ``Pg, Tg``) into its target's slot of ``uw``, in the
@@ -318,14 +330,7 @@ def _apply_links(x, uw, tab, q, Pg, Tg, links):
         if links[k, _LSTATE] >= 0:
             v = x[links[k, _LSTATE]]
         else:
-            gi = links[k, _LGROUP]
-            n = tab[gi, _N]
-            X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-            U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-            Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-            P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
-            T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
-            v = _output(tab[gi, _KIND], links[k, _LOUT], X, U, Q, P, T, links[k, _LINST])
+            v = _group_output(x, uw, tab, q, Pg, Tg, links[k, _LGROUP], links[k, _LINST], links[k, _LOUT])
         uw[links[k, _LSLOT]] = v
 
 
@@ -466,14 +471,7 @@ def variables(x, u, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, re
     _apply_links(x, uw, tab, q, Pg, Tg, links)
     out = np.empty(req.shape[0])
     for k in range(req.shape[0]):
-        gi = req[k, 0]
-        n = tab[gi, _N]
-        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-        P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
-        T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
-        out[k] = _output(tab[gi, _KIND], req[k, 2], X, U, Q, P, T, req[k, 1])
+        out[k] = _group_output(x, uw, tab, q, Pg, Tg, req[k, 0], req[k, 1], req[k, 2])
     return out
 
 
