@@ -28,6 +28,13 @@ target's (a link has no gain). A linked input
 cannot also be driven by ``inputs=`` or a controller, links may chain
 (a target's output feeding a further link) but not form a cycle.
 
+The compiled whole-network rhs (``components._compiled``) evaluates the
+same links at the same point of the evaluation from a table built by
+``Assembly._compiled_rhs`` (sources: states and the outputs its backend
+lists), into a copy of the inputs; this module's :meth:`LinkPlan.apply` is
+the reference (``tests/test_compiled_mech.py``). A link from an output the
+backend does not evaluate keeps the network on the numpy kernels.
+
 The Jacobian pattern gets, for each link, the dependence of the target's
 states on the source's states and on everything the source's own
 derivatives depend on (a stateless source makes the target's rows dense).
