@@ -872,6 +872,13 @@ def make_jacobian(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_st
 
 # ----------------------------------------------------------------- compiled NDF (variable-order BDF)
 NDF_MAX_ORDER = 5
+NDF_LU_RATIO = 0.3
+"""The NDF keeps its factorized iteration matrix ``I - c_lu J`` while the
+current ``c = h / alpha_k`` is within this relative distance of ``c_lu``
+(CVODE's rule, with its correction 2 / (1 + c / c_lu) of each Newton step);
+scipy's BDF refactorizes at every change of h or order. Measured on the 1 s
+full applications: the bobtail 7 % faster (7862 instead of 8892 rhs calls,
+107 instead of 155 Jacobians) at the same accuracy, the tractor-trailer 6 %."""
 NDF_NEWTON_TOL = 0.03
 """Convergence tolerance of the NDF's Newton iteration in the error norm
 (the iteration stops when its remaining correction is estimated below this
@@ -928,16 +935,17 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
     quasi-constant step size form of scipy's ``BDF`` (whose algorithm this
     is, line for line: difference array, order and step selection,
-    simplified Newton with the convergence-rate test, error constants; only
-    the Newton tolerance differs, :data:`NDF_NEWTON_TOL`), on
+    simplified Newton with the convergence-rate test, error constants; the
+    Newton tolerance, :data:`NDF_NEWTON_TOL`, and the reuse of the
+    factorization, :data:`NDF_LU_RATIO`, are CVODE's), on
     the compiled right-hand side :func:`rhs`, without any Python per step:
 
     - Jacobian: finite differences on the sparsity pattern, one rhs call per
       column color (:func:`colored_jacobian`), kept until a Newton iteration
       fails to converge with an old one (as scipy);
     - iteration matrix ``I - h/alpha_k J`` in the reverse Cuthill-McKee order
-      ``perm``, factorized as a band matrix (:func:`_band_lu`), kept while h
-      and the order do not change;
+      ``perm``, factorized as a band matrix (:func:`_band_lu`), kept while
+      h/alpha_k stays within :data:`NDF_LU_RATIO` of the factorized one;
     - error control in the weighted RMS norm with weights ``atol + rtol |y|``;
     - output at ``t_out`` from the interpolating polynomial of the step that
       covers it; the segment end (the last output) is hit exactly.
@@ -1002,6 +1010,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     order = 1
     n_equal = 0
     lu_ok = False
+    c_lu = 1.0
     steps = 0
     while io < n_out:
         if steps >= max_steps:
@@ -1011,12 +1020,10 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
             _ndf_change_D(D, order, max_step / h_abs, tmp)
             h_abs = max_step
             n_equal = 0
-            lu_ok = False
         elif h_abs < min_step:
             _ndf_change_D(D, order, min_step / h_abs, tmp)
             h_abs = min_step
             n_equal = 0
-            lu_ok = False
         current_jac = False
         accepted = False
         n_iter = 0
@@ -1032,7 +1039,6 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
                 t_new = t_end
                 _ndf_change_D(D, order, (t_new - t) / h_abs, tmp)
                 n_equal = 0
-                lu_ok = False
             h = t_new - t
             h_abs = h
             for i in range(n):
@@ -1048,8 +1054,9 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
             c = h / alpha[order]
             converged = False
             while not converged:
-                if not lu_ok:
+                if not lu_ok or abs(c / c_lu - 1.0) > NDF_LU_RATIO:
                     lu_ok = _factor_w(W, piv, c, vals, indptr, indices, inv, kl, ku)
+                    c_lu = c
                     if not lu_ok:
                         break
                 # simplified Newton iteration (scipy's solve_bdf_system)
@@ -1071,6 +1078,10 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
                     for i in range(n):
                         rvec[i] = c * f[i] - psi[i] - dvec[i]
                     _solve_perm(W, piv, kl, ku, perm, rvec, dy, work)
+                    if c != c_lu:  # W was factorized for c_lu: CVODE's correction of the chord step
+                        gfac = 2.0 / (1.0 + c / c_lu)
+                        for i in range(n):
+                            dy[i] *= gfac
                     dy_norm = _wrms(dy, w)
                     rate = -1.0 if dy_old < 0.0 else dy_norm / dy_old
                     if rate >= 0.0 and (rate >= 1.0 or rate ** (_NEWTON_MAXITER - k) / (1.0 - rate) * dy_norm
@@ -1163,7 +1174,6 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         _ndf_change_D(D, order, factor, tmp)
         h_abs *= factor
         n_equal = 0
-        lu_ok = False
     return Y, 0, nf, nj, h_abs, io
 
 
