@@ -24,13 +24,7 @@ import numpy as np
 
 from layouts import tractor_trailer, trailer
 
-
-def _rhs_us(asm, x, u, n=2000):
-    asm.evaluate(x, u)
-    t = time.perf_counter()
-    for _ in range(n):
-        asm.evaluate(x, u)
-    return (time.perf_counter() - t) / n * 1e6
+from valves import _rhs_us  # noqa: E402  (same directory)
 
 
 def _bench(layout, chamber, repeat):

@@ -1,13 +1,8 @@
-"""Compiled kernels (kinds 10-11 of :mod:`components._compiled`): relay valves
-and foot valves.
+"""Compiled kernels (kinds 10-12 of :mod:`components._compiled`): relay valves,
+foot valves and the trailer relay modulator.
 
-Same protocol as :mod:`components._compiled`: per kind, ``node`` writes the
-pressures and temperatures of the group's volume ports, ``flows`` the mass
-and enthalpy flows of its flow ports (positive into the component),
-``derivatives`` its state rates, all on ``(rows, n_instances)`` arrays in the
-component's port / state / parameter order. The spec functions at the end
-return ``(components._compiled, kind, Q)`` for a kernel group, or None when
-the group's options are not compiled.
+The protocol (``node``, ``flows``, ``derivatives`` per kind, the spec
+functions at the end) is that of :mod:`components._compiled_flow`.
 
 ========================  =====  ==============================================
 component                 kind   compiled when

@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
 from netsim.gas import CP_AIR as _CP

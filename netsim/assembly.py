@@ -460,7 +460,7 @@ class Assembly:
         Pg, Tg = np.empty(self._gather.size), np.empty(self._gather.size)
         mf, hf = np.empty(self.n_flow_ports), np.empty(self.n_flow_ports)
         mn, hn = np.empty(self.n_nodes), np.empty(self.n_nodes)
-        xs, us, vol, flo, der = [], [], [], [], []
+        xs, vol, flo, der = [], [], [], []
         for g, cls, states, inputs, ports, v, flows, net, (o, ns, n) in self._plan:
             x = _states(bx, {s: bx[sl] for s, sl in states}, o, n)
             u = {s: bu[sl] for s, sl in inputs}

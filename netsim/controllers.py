@@ -79,7 +79,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from typing import Any, Callable, Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 

@@ -26,6 +26,8 @@ of the piecewise equations:
 """
 
 import itertools
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -34,6 +36,9 @@ import netsim
 from components import Atmosphere, BrakeChamber, Orifice, Reservoir, Supply, TrailerRelayModulator
 from components._compiled_valves import TRAILER_RELAY_MODULATOR
 from layouts import tractor_trailer, trailer
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_compiled_valves import relay_piston_state  # noqa: E402
 
 P_ATM = 101325.0
 P_TANK = 951e3
@@ -98,15 +103,8 @@ def _random_state(asm, rng):
         if s.startswith("p"):
             x[i] = rng.uniform(P_ATM, P_TANK) * (1.0 + 0.2 * rng.uniform(-1.0, 1.0))
         elif isinstance(c, TrailerRelayModulator):
-            p = c.params
-            xe, top = p.exhaust_lift, p.exhaust_lift + p.inlet_lift_max
-            lap = p.valve_preload / p.seat_stiffness
-            if s == "x":
-                x[i] = rng.choice([rng.uniform(-3e-4, 0.0), rng.uniform(0.0, xe), xe + rng.uniform(-2 * lap, 2 * lap),
-                                   xe + rng.uniform(0.0, lap), rng.uniform(xe, top), rng.uniform(top, top + 3e-4)])
-            elif s == "v":
-                vs = p.stick_velocity
-                x[i] = rng.choice([rng.uniform(-vs, vs), rng.uniform(-0.5, 0.5), vs, -vs, 0.0])
+            if s in ("x", "v"):
+                x[i] = relay_piston_state(rng, c.params, s)
             elif s in ("s_hold", "s_vent"):
                 x[i] = rng.choice([0.0, 1.0, rng.uniform(-0.2, 1.2), rng.uniform(0.0, 1.0)])
     for i, name in enumerate(asm.state_names):  # adiabatic masses: temperatures 250 .. 400 K

@@ -37,6 +37,20 @@ P_TANK = 951e3
 THERMALS = ("isothermal", "isentropic", "adiabatic")
 
 
+def relay_piston_state(rng, p, s):
+    """A random relay-piston travel ``s = "x"`` (beyond the top stop, on the
+    exhaust seat, around the crack point and the lapped band, metering,
+    beyond the bottom stop) or velocity ``s = "v"`` (inside, at the edge of
+    and beyond the stick band) for the RelayValve parameters ``p``."""
+    xe, top = p.exhaust_lift, p.exhaust_lift + p.inlet_lift_max
+    lap = p.valve_preload / p.seat_stiffness
+    if s == "x":
+        return rng.choice([rng.uniform(-3e-4, 0.0), rng.uniform(0.0, xe), xe + rng.uniform(-2 * lap, 2 * lap),
+                           xe + rng.uniform(0.0, lap), rng.uniform(xe, top), rng.uniform(top, top + 3e-4)])
+    vs = p.stick_velocity
+    return rng.choice([rng.uniform(-vs, vs), rng.uniform(-0.5, 0.5), vs, -vs, 0.0])
+
+
 def _valve_network(thermals=THERMALS):
     """Per thermal model two foot valves (different tank pressures and
     springs) whose deliveries pilot three relay valves (different crack
@@ -92,16 +106,8 @@ def _random_state(asm, rng):
     for i, name in enumerate(asm.state_names):
         comp, s = name.split(".")
         c = comps[comp]
-        if isinstance(c, RelayValve):
-            p = c.params
-            xe, top = p.exhaust_lift, p.exhaust_lift + p.inlet_lift_max
-            lap = p.valve_preload / p.seat_stiffness
-            if s == "x":
-                x[i] = rng.choice([rng.uniform(-3e-4, 0.0), rng.uniform(0.0, xe), xe + rng.uniform(-2 * lap, 2 * lap),
-                                   xe + rng.uniform(0.0, lap), rng.uniform(xe, top), rng.uniform(top, top + 3e-4)])
-            elif s == "v":
-                vs = p.stick_velocity
-                x[i] = rng.choice([rng.uniform(-vs, vs), rng.uniform(-0.5, 0.5), vs, -vs, 0.0])
+        if isinstance(c, RelayValve) and s in ("x", "v"):
+            x[i] = relay_piston_state(rng, c.params, s)
         if s == "m" or s.startswith("m_"):  # adiabatic cavity masses: the temperature between 250 and 400 K
             cav = s[2:]
             pn = asm.state_index[f"{comp}.p_{cav}" if cav else f"{comp}.p"]

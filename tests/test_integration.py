@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import netsim
-from components import Atmosphere, BrakeChamber, Leak, Orifice, Reservoir, Supply, Vehicle, Wheel
+from components import BrakeChamber, Leak, Orifice, Reservoir, Supply, Vehicle, Wheel
 from layouts import stopping
 from netsim import PortSpec, serialize
 from netsim.links import links_of
