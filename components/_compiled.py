@@ -151,7 +151,11 @@ def _temperature(mode, p, m, V, p0, T0):
 # X (n_states, n), U (n_inputs, n), Q (n_params, n); P, T, M, H (n_ports, n) in
 # the component's port order (for node_state: its volume ports only; for
 # port_flows' outputs: its flow ports only); D (n_states, n).
-@numba.njit(cache=True, error_model="numpy")
+# the three dispatchers are inlined into rhs (numba IR): the bobtail's rhs
+# 12.4 -> 9.9 us (no call with ~70 struct fields per group and phase), cold
+# compilation 17 -> 23 s; inlining the modules' own dispatchers too would give
+# 8.8 us for 48 s of compilation
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _node(kind, X, U, Q, P, T):
     if kind >= FIRST_MECH_KIND:
         _cm.node(kind, X, U, Q, P, T)
@@ -184,7 +188,7 @@ def _node(kind, X, U, Q, P, T):
             T[0, i] = _temperature(mode, X[0, i], m, V, Q[15, i], Q[16, i])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _flows(kind, X, U, Q, P, T, M, H):
     if kind >= FIRST_MECH_KIND:
         _cm.flows(kind, X, U, Q, P, T, M, H)
@@ -212,7 +216,7 @@ def _flows(kind, X, U, Q, P, T, M, H):
             H[0, i], H[1, i], H[2, i] = h1, h2 - h1, -h2
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _derivatives(kind, X, U, Q, P, T, M, H, D):
     if kind >= FIRST_MECH_KIND:
         _cm.derivatives(kind, X, U, Q, P, T, M, H, D)
