@@ -934,7 +934,8 @@ def _wrms(v, w):
 
 @numba.njit(cache=True, error_model="numpy")
 def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes,
-        max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku, newton_tol_in):
+        max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku, newton_tol_in, D, vals, W, piv, meta,
+        resume):
     """One segment of the variable-order (1-5) numerical differentiation
     formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
     quasi-constant step size form of scipy's ``BDF`` (whose algorithm this
@@ -953,6 +954,16 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     - error control in the weighted RMS norm with weights ``atol + rtol |y|``;
     - output at ``t_out`` from the interpolating polynomial of the step that
       covers it; the segment end (the last output) is hit exactly.
+
+    ``D`` ((NDF_MAX_ORDER + 3, n): the difference array), ``vals`` (the
+    Jacobian's nonzeros), ``W``, ``piv`` (the factorized iteration matrix)
+    and ``meta`` (order, step, equal steps, c of the factorization, whether it
+    is valid, the time reached, whether the rest is valid) are kept by the
+    caller between calls: with ``resume`` true, a call that starts where the
+    previous one ended (same time and state, same inputs: the caller's
+    promise) continues with the same history, step size, order, Jacobian and
+    factorization instead of starting again at order 1 (sampled controllers
+    whose command did not change).
 
     Returns ``(y_out, status, n_rhs, n_jac, h_last, n_done)`` as
     :func:`rosenbrock23`.
@@ -976,7 +987,6 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     econst[MO + 1] = 1.0 / (MO + 2)
     newton_tol = max(10.0 * 2.220446049250313e-16 / rtol,
                      min(0.03, math.sqrt(rtol)) if newton_tol_in <= 0.0 else newton_tol_in)
-    D = np.zeros((MO + 3, n))
     tmp = np.empty((MO + 3, n))
     f = np.empty(n)
     f0j = np.empty(n)
@@ -990,7 +1000,9 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     dy = np.empty(n)
     w = np.empty(n)
     work = np.empty(n)
-    vals, W, piv, inv = _linear_work(n, perm, indices.size)
+    inv = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        inv[perm[a]] = a
     nf = 0
     nj = 0
     t = t0
@@ -1001,20 +1013,35 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         io += 1
     if io >= n_out:
         return Y, 0, nf, nj, h0, io
-    rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
-    nf += 1
-    colored_jacobian(x0, u, f, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow, q,
-                     gather, flow_nodes, links, n_nodes)
-    nf += color_ptr.size - 1
-    nj += 1
-    h_abs = min(h0, max_step, t_end - t)
-    D[0, :] = x0
-    for i in range(n):
-        D[1, i] = f[i] * h_abs
-    order = 1
-    n_equal = 0
-    lu_ok = False
-    c_lu = 1.0
+    cont = resume and meta[6] == 1.0 and meta[5] == t0
+    if cont:
+        for i in range(n):
+            if D[0, i] != x0[i]:
+                cont = False
+                break
+    if cont:  # the previous call's history, step, order, Jacobian and factorization
+        order = int(meta[0])
+        h_abs = meta[1]  # the step loop clips it to the segment end
+        n_equal = int(meta[2])
+        c_lu = meta[3]
+        lu_ok = meta[4] != 0.0
+    else:
+        rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
+        nf += 1
+        colored_jacobian(x0, u, f, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow,
+                         q, gather, flow_nodes, links, n_nodes)
+        nf += color_ptr.size - 1
+        nj += 1
+        h_abs = min(h0, max_step, t_end - t)
+        D[:, :] = 0.0
+        D[0, :] = x0
+        for i in range(n):
+            D[1, i] = f[i] * h_abs
+        order = 1
+        n_equal = 0
+        lu_ok = False
+        c_lu = 1.0
+    meta[6] = 0.0  # valid again only after a successful call
     steps = 0
     while io < n_out:
         if steps >= max_steps:
@@ -1178,22 +1205,33 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         _ndf_change_D(D, order, factor, tmp)
         h_abs *= factor
         n_equal = 0
+    meta[0], meta[1], meta[2], meta[3] = order, h_abs, n_equal, c_lu
+    meta[4], meta[5], meta[6] = 1.0 if lu_ok else 0.0, t, 1.0
     return Y, 0, nf, nj, h_abs, io
 
 
 
 def make_ndf(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states, structure):
-    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0) -> (Y, status, n_rhs, n_jac, h_last, n_done)``:
-    one segment of :func:`ndf` on the given layout (as :func:`make_integrator`)."""
+    """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, resume=False) -> (Y, status, n_rhs, n_jac,
+    h_last, n_done)``: one segment of :func:`ndf` on the given layout (as
+    :func:`make_integrator`); the integrator's history lives here between
+    calls, ``resume=True`` continues it (see :func:`ndf`)."""
     tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
 
-    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000):
+    n = int(n_states)
+    D = np.zeros((NDF_MAX_ORDER + 3, n))
+    vals = np.zeros(indices.size)
+    W = np.zeros((n, n))
+    piv = np.zeros(n, dtype=np.int64)
+    meta = np.zeros(7)
+
+    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000, resume=False):
         c = np.ascontiguousarray
         return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
                    float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step), float(h0),
                    tab, port_is_flow, q, gather, flow_nodes, links, int(n_nodes), int(max_steps), indptr, indices,
-                   color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL)
+                   color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL, D, vals, W, piv, meta, bool(resume))
 
     return integrate

@@ -380,8 +380,9 @@ class _CompiledStepper:
     """``method="Rosenbrock23"`` or ``"NDF"``: the compiled segment integrator
     (:meth:`~netsim.assembly.Assembly.compiled_integrator`, whose last output
     time is hit exactly) advanced sample by sample from the last state, the
-    step size carried over; a restart only takes the new inputs and starts
-    again from a small step."""
+    step size carried over (NDF: its whole history, order, Jacobian and
+    factorization, ``resume``); a restart only takes the new inputs and
+    starts again from a small step."""
 
     def __init__(self, asm, method, rtol, atol_vec, max_step):
         self.integ = asm.compiled_integrator(method)
@@ -398,19 +399,22 @@ class _CompiledStepper:
         self.t, self.x = t, np.array(x, dtype=float)
         self.u = np.array(fun.inputs(t), dtype=float)
         self.h = min(1e-6, (t_bound - t) / 10.0)
+        self.resume = False  # NDF: a new start; later samples continue its history
 
     def advance(self, t):
         if t <= self.t:
             return self.x.copy()
         asm = self.asm
+        kw = {"resume": self.resume} if self.method == "NDF" else {}
         Y, status, nf, _, h, done = self.integ(self.x, self.u, self.t, np.array([t]), self.rtol, self.atol,
-                                               asm.state_scale, self.max_step, self.h)
+                                               asm.state_scale, self.max_step, self.h, **kw)
         asm.nfev += nf
         if status != 0 or done < 1 or not np.all(np.isfinite(Y[0])):
             why = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
             raise SolverError(f"{self.method} failed between t = {self.t:.6g} s and {t:.6g} s: "
                               f"{why.get(status, 'non-finite state')}")
         self.t, self.x = t, Y[0].copy()
+        self.resume = True
         if h > 0 and math.isfinite(h):
             self.h = h
         return self.x.copy()
