@@ -933,9 +933,23 @@ def _wrms(v, w):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _ndf_dense(D, order, t, h, tq, out):
+    """The NDF's interpolating polynomial of the step ending at ``t`` (size
+    ``h``) at ``tq``, into ``out`` (scipy's ``BdfDenseOutput``)."""
+    n = out.size
+    for i in range(n):
+        out[i] = D[0, i]
+    p = 1.0
+    for j in range(order):
+        p *= (tq - (t - h * j)) / (h * (1 + j))
+        for i in range(n):
+            out[i] += D[j + 1, i] * p
+
+
+@numba.njit(cache=True, error_model="numpy")
 def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes,
         max_steps, indptr, indices, color_ptr, color_cols, perm, kl, ku, newton_tol_in, D, vals, W, piv, meta,
-        resume):
+        ylast, resume, t_stop):
     """One segment of the variable-order (1-5) numerical differentiation
     formulas of Shampine and Reichelt (MATLAB's ``ode15s``), in the
     quasi-constant step size form of scipy's ``BDF`` (whose algorithm this
@@ -953,17 +967,20 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
       h/alpha_k stays within :data:`NDF_LU_RATIO` of the factorized one;
     - error control in the weighted RMS norm with weights ``atol + rtol |y|``;
     - output at ``t_out`` from the interpolating polynomial of the step that
-      covers it; the segment end (the last output) is hit exactly.
+      covers it; steps end exactly on ``t_stop`` (the segment end: the next
+      change of the inputs) at the latest, so they may pass the last output
+      time when ``t_stop`` lies beyond it (a controller's sample).
 
     ``D`` ((NDF_MAX_ORDER + 3, n): the difference array), ``vals`` (the
     Jacobian's nonzeros), ``W``, ``piv`` (the factorized iteration matrix)
     and ``meta`` (order, step, equal steps, c of the factorization, whether it
     is valid, the time reached, whether the rest is valid) are kept by the
-    caller between calls: with ``resume`` true, a call that starts where the
-    previous one ended (same time and state, same inputs: the caller's
-    promise) continues with the same history, step size, order, Jacobian and
-    factorization instead of starting again at order 1 (sampled controllers
-    whose command did not change).
+    caller between calls (``ylast``: the last output): with ``resume`` true,
+    a call that starts at the previous call's last output (same time and
+    state, same inputs: the caller's promise) continues with the same
+    history, step size, order, Jacobian and factorization instead of
+    starting again at order 1 (sampled controllers whose command did not
+    change), from the time its last step reached.
 
     Returns ``(y_out, status, n_rhs, n_jac, h_last, n_done)`` as
     :func:`rosenbrock23`.
@@ -1006,17 +1023,12 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
     nf = 0
     nj = 0
     t = t0
-    t_end = t_out[n_out - 1] if n_out else t0
+    t_end = max(t_stop, t_out[n_out - 1]) if n_out else t0  # steps end on t_stop at the latest
     io = 0
-    while io < n_out and t_out[io] <= t:
-        Y[io] = x0
-        io += 1
-    if io >= n_out:
-        return Y, 0, nf, nj, h0, io
-    cont = resume and meta[6] == 1.0 and meta[5] == t0
+    cont = resume and meta[6] == 1.0 and meta[7] == t0 and meta[5] <= t_end and n_out > 0
     if cont:
         for i in range(n):
-            if D[0, i] != x0[i]:
+            if ylast[i] != x0[i]:
                 cont = False
                 break
     if cont:  # the previous call's history, step, order, Jacobian and factorization
@@ -1025,7 +1037,18 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         n_equal = int(meta[2])
         c_lu = meta[3]
         lu_ok = meta[4] != 0.0
+        t = meta[5]  # the previous call may have stepped past its last output
+        while io < n_out and t_out[io] <= t:  # outputs its last step already covers
+            _ndf_dense(D, order, t, h_abs, t_out[io], Y[io])
+            io += 1
+        if t_out[0] == t0:
+            Y[0] = x0
     else:
+        while io < n_out and t_out[io] <= t:
+            Y[io] = x0
+            io += 1
+        if io >= n_out:
+            return Y, 0, nf, nj, h0, io
         rhs(x0, u, f, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes)
         nf += 1
         colored_jacobian(x0, u, f, scale, indptr, indices, color_ptr, color_cols, vals, yj, Fj, tab, port_is_flow,
@@ -1169,13 +1192,7 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
             if t_out[io] == t:
                 Y[io] = D[0]
             else:
-                for i in range(n):
-                    Y[io, i] = D[0, i]
-                p = 1.0
-                for j in range(order):
-                    p *= (t_out[io] - (t - h * j)) / (h * (1 + j))
-                    for i in range(n):
-                        Y[io, i] += D[j + 1, i] * p
+                _ndf_dense(D, order, t, h, t_out[io], Y[io])
             io += 1
         if t_prev >= t:
             return Y, -2, nf, nj, h_abs, io
@@ -1206,7 +1223,8 @@ def ndf(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, tab, port_is_flow, q,
         h_abs *= factor
         n_equal = 0
     meta[0], meta[1], meta[2], meta[3] = order, h_abs, n_equal, c_lu
-    meta[4], meta[5], meta[6] = 1.0 if lu_ok else 0.0, t, 1.0
+    meta[4], meta[5], meta[6], meta[7] = 1.0 if lu_ok else 0.0, t, 1.0, t_out[n_out - 1]
+    ylast[:] = Y[n_out - 1]
     return Y, 0, nf, nj, h_abs, io
 
 
@@ -1215,7 +1233,8 @@ def make_ndf(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states,
     """``integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, resume=False) -> (Y, status, n_rhs, n_jac,
     h_last, n_done)``: one segment of :func:`ndf` on the given layout (as
     :func:`make_integrator`); the integrator's history lives here between
-    calls, ``resume=True`` continues it (see :func:`ndf`)."""
+    calls, ``resume=True`` continues it, and ``t_stop`` (default: the last
+    output time) is where its steps must end (see :func:`ndf`)."""
     tab, port_is_flow, q, gather, flow_nodes, links = _layout_arrays(tab, port_is_flow, q, gather, flow_nodes, links)
     indptr, indices, color_ptr, color_cols, perm, bw = structure
     kl = ku = max(0, min(int(bw), int(n_states) - 1))
@@ -1225,13 +1244,17 @@ def make_ndf(tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, n_states,
     vals = np.zeros(indices.size)
     W = np.zeros((n, n))
     piv = np.zeros(n, dtype=np.int64)
-    meta = np.zeros(7)
+    meta = np.zeros(8)
+    ylast = np.zeros(n)
 
-    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000, resume=False):
+    def integrate(x0, u, t0, t_out, rtol, atol, scale, max_step, h0, max_steps=200000, resume=False, t_stop=None):
         c = np.ascontiguousarray
-        return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), c(t_out, dtype=np.float64),
+        t_out = c(t_out, dtype=np.float64)
+        ts = float(t_out[-1]) if t_stop is None or not t_out.size else max(float(t_stop), float(t_out[-1]))
+        return ndf(c(x0, dtype=np.float64), c(u, dtype=np.float64), float(t0), t_out,
                    float(rtol), c(atol, dtype=np.float64), c(scale, dtype=np.float64), float(max_step), float(h0),
                    tab, port_is_flow, q, gather, flow_nodes, links, int(n_nodes), int(max_steps), indptr, indices,
-                   color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL, D, vals, W, piv, meta, bool(resume))
+                   color_ptr, color_cols, perm, kl, ku, NDF_NEWTON_TOL, D, vals, W, piv, meta, ylast,
+                   bool(resume), ts)
 
     return integrate

@@ -400,12 +400,13 @@ class _CompiledStepper:
         self.u = np.array(fun.inputs(t), dtype=float)
         self.h = min(1e-6, (t_bound - t) / 10.0)
         self.resume = False  # NDF: a new start; later samples continue its history
+        self.t_bound = t_bound  # NDF steps may pass the samples up to here (the next input change)
 
     def advance(self, t):
         if t <= self.t:
             return self.x.copy()
         asm = self.asm
-        kw = {"resume": self.resume} if self.method == "NDF" else {}
+        kw = {"resume": self.resume, "t_stop": self.t_bound} if self.method == "NDF" else {}
         Y, status, nf, _, h, done = self.integ(self.x, self.u, self.t, np.array([t]), self.rtol, self.atol,
                                                asm.state_scale, self.max_step, self.h, **kw)
         asm.nfev += nf

@@ -270,3 +270,27 @@ def test_compiled_step_budget_raises_solver_error(method):
     net = seed_rig.build()
     with pytest.raises(netsim.SolverError, match="too many steps"):
         net.simulate(t_end=0.3, method=method, max_step=1e-6)
+
+
+def test_ndf_resumes_between_unchanged_samples():
+    """A sampled controller (1 ms) that keeps the seed rig's modulator on
+    build changes no input, so NDF continues its history across the 300
+    samples (``resume``, steps passing the sample times): it takes the same
+    steps as the same full apply without a controller (measured: the same
+    852 rhs calls; asked at most 1.1x, where a restart at every sample would
+    cost about 20 calls each, 6000 in all), and the samples, read from the
+    steps' interpolating polynomials, agree with the plain run's outputs to
+    1 Pa (measured 0.05 Pa: the two interpolate the same steps)."""
+    from netsim.controllers import sampled
+    from netsim.signals import Constant
+
+    @sampled(period=1e-3, reads=["chamber.p"], sets=["mod.command"])
+    def hold_build(t, r):
+        return {"mod.command": 1.0}
+
+    net = seed_rig.build()
+    plain = net.simulate(t_end=0.3, inputs={"mod.command": Constant(1.0)}, method="NDF")
+    ctrl = net.simulate(t_end=0.3, controllers=[hold_build], method="NDF")
+    assert ctrl.stats["restarts"] == 0
+    assert ctrl.stats["rhs_calls"] <= 1.1 * plain.stats["rhs_calls"], (ctrl.stats, plain.stats)
+    assert np.max(np.abs(ctrl["chamber.p"] - plain["chamber.p"])) < 1.0
