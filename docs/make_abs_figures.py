@@ -4,7 +4,7 @@ and docs/abs_modulator_comparison.md.
 Run from the repository root (each part caches its runs under out/abs/ and
 writes docs/abs_results.json; figures go to docs/figures/abs_*.png):
 
-    .venv/bin/python docs/make_abs_figures.py              # everything (about 30 min on 2 cores)
+    .venv/bin/python docs/make_abs_figures.py              # everything (about 3 min on 2 cores)
     .venv/bin/python docs/make_abs_figures.py bobtail      # one part: bobtail, trailer, wet, ice, modulators
     .venv/bin/python docs/make_abs_figures.py figures      # figures and table from the cache only
 
@@ -57,9 +57,12 @@ RUNS = {
         "bobtail_wet_no_abs": dict(surface="wet", abs=False, t_end=10.0),
     },
     "ice": {
-        # a full 80 km/h stop on ice lasts 45 s: on the two-wheel-end rig
+        # a full 80 km/h stop on ice lasts 45 s: on the two-wheel-end rig, and (since the compiled
+        # kernels: about 35 s of wall time) on the whole bobtail
         "rig_ice_abs": dict(rig=True, surface="ice", abs=True, t_end=60.0),
         "rig_ice_no_abs": dict(rig=True, surface="ice", abs=False, t_end=60.0),
+        "bobtail_ice_abs": dict(surface="ice", abs=True, t_end=60.0),
+        "bobtail_ice_no_abs": dict(surface="ice", abs=False, t_end=60.0),
     },
     "modulators": {
         "bobtail_dry_abs_lag3": dict(surface="dry", abs=True, t_end=8.0, modulator_lag=3e-3),
@@ -171,6 +174,7 @@ def figures():
         "bobtail_ebs_dry_abs": "bobtail with EBS axle valves, dry, ABS",
         "trailer_dry_abs": "tractor + loaded trailer, dry, ABS", "trailer_dry_no_abs": "tractor + loaded trailer, dry, no ABS",
         "rig_ice_abs": "two-wheel-end rig, ice, ABS", "rig_ice_no_abs": "two-wheel-end rig, ice, no ABS",
+        "bobtail_ice_abs": "bobtail, ice, ABS", "bobtail_ice_no_abs": "bobtail, ice, no ABS",
         "trailer_wet_abs": "tractor + loaded trailer, wet asphalt, ABS",
         "trailer_wet_no_abs": "tractor + loaded trailer, wet asphalt, no ABS",
         "bobtail_wet_abs": "bobtail, wet asphalt, ABS", "bobtail_wet_no_abs": "bobtail, wet asphalt, no ABS",
