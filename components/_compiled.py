@@ -82,6 +82,7 @@ from netsim.gas import CP_AIR, GAMMA, R_AIR
 
 from . import _compiled_flow as _cf
 from . import _compiled_mech as _cm
+from . import _compiled_misc as _cx
 from . import _compiled_valves as _cv
 from ._fast import chamber_acceleration_scalar
 
@@ -93,6 +94,7 @@ FIRST_FLOW_KIND = _cf.FIRST_KIND
 FIRST_VALVE_KIND = _cv.FIRST_KIND
 # kinds 20 and up: the mechanical tyre domain (wheels, vehicle body), components._compiled_mech
 FIRST_MECH_KIND = _cm.FIRST_KIND
+FIRST_MISC_KIND = _cx.FIRST_KIND  # kinds 30+: components._compiled_misc
 
 _KERNEL_METHODS = ("prepare", "node_state", "port_flows", "derivatives", "state_specs", "port_specs",
                    "initial_state", "check", "_T", "cavities", "_extra_states")
@@ -157,6 +159,9 @@ def _temperature(mode, p, m, V, p0, T0):
 # 8.8 us for 48 s of compilation
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _node(kind, X, U, Q, P, T):
+    if kind >= FIRST_MISC_KIND:
+        _cx.node(kind, X, U, Q, P, T)
+        return
     if kind >= FIRST_MECH_KIND:
         _cm.node(kind, X, U, Q, P, T)
         return
@@ -190,6 +195,9 @@ def _node(kind, X, U, Q, P, T):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _flows(kind, X, U, Q, P, T, M, H):
+    if kind >= FIRST_MISC_KIND:
+        _cx.flows(kind, X, U, Q, P, T, M, H)
+        return
     if kind >= FIRST_MECH_KIND:
         _cm.flows(kind, X, U, Q, P, T, M, H)
         return
@@ -218,6 +226,9 @@ def _flows(kind, X, U, Q, P, T, M, H):
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _derivatives(kind, X, U, Q, P, T, M, H, D):
+    if kind >= FIRST_MISC_KIND:
+        _cx.derivatives(kind, X, U, Q, P, T, M, H, D)
+        return
     if kind >= FIRST_MECH_KIND:
         _cm.derivatives(kind, X, U, Q, P, T, M, H, D)
         return
