@@ -122,6 +122,8 @@ def test_rosenbrock_errors():
     rig = seed_rig.build()
     with pytest.raises(netsim.InputError, match="piecewise-constant"):
         rig.simulate(t_end=0.01, method="Rosenbrock23", inputs={"supply.pressure": Ramp(0.0, 0.005, 9e5, 9.5e5)})
+    with pytest.raises(netsim.InputError, match="'NDF' takes piecewise-constant"):
+        rig.simulate(t_end=0.01, method="NDF", inputs={"supply.pressure": Ramp(0.0, 0.005, 9e5, 9.5e5)})
 
 
 @pytest.mark.parametrize("method", ["Rosenbrock23", "NDF"])
