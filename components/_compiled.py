@@ -30,13 +30,16 @@ component                 kind   compiled when
 ``TrailerRelayModulator`` 12     any ``thermal`` (:mod:`._compiled_valves`)
 ``Wheel``                 20     always (:mod:`._compiled_mech`)
 ``Vehicle``               21     any ``trailer`` (:mod:`._compiled_mech`)
+``ProportionalValve``     30     always (:mod:`._compiled_misc`)
+``Leak``                  31     always (:mod:`._compiled_misc`)
+``Line``                  32     ``model="lowpass"`` (:mod:`._compiled_misc`)
+``AveragedModulator``     33     always (:mod:`._compiled_misc`)
 ========================  =====  ==============================================
 
 Subclasses use their base's kernel only if they redefine none of the
 methods its equations come from (:func:`same_kernels`); groups on a
 linearization branch (``g.branch``) run on the numpy kernels. So do
-networks with a lowpass line, a ``Leak``, an ``AveragedModulator`` or a
-``ProportionalValve``.
+networks with an ``Orifice`` of another ``discharge`` law.
 
 Signal links (:mod:`netsim.links`) are evaluated by :func:`rhs` from a
 links table (``Assembly._compiled_rhs``: target slot, source state or

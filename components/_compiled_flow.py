@@ -34,6 +34,7 @@ import numpy as np
 from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar
 from netsim.gas import CP_AIR, R_AIR
 
+from . import _compiled_misc
 from ._fast import _clip, _seat_flow, _smooth_opening, line_rates1, solenoid_targets_scalar
 
 LINE, CHECK_VALVE, QUICK_RELEASE, SOLENOID_MODULATOR = 6, 7, 8, 9
@@ -229,9 +230,9 @@ def _spec(kind, rows, n):
 
 
 def line(g):
-    """Spec of a lumped :class:`~components.line.Line` group (None for ``lowpass``)."""
+    """Spec of a :class:`~components.line.Line` group (lowpass: :func:`components._compiled_misc.lowpass_line`)."""
     if g.opt.model != "lumped":
-        return None
+        return _compiled_misc.lowpass_line(g)
     from .line import _BLASIUS_CROSS, _P_FLOOR
 
     q, o, n = g.p, g.opt, g.n

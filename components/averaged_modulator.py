@@ -37,6 +37,15 @@ class AveragedModulator(TwoPathModulator):
                         default=1.0, bounds=(0.0, 1.0)),)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this class (:mod:`components._compiled_misc`), or None."""
+        from . import _compiled_misc
+
+        if not _compiled_misc.same_kernels(g.cls, AveragedModulator):
+            return None
+        return _compiled_misc.averaged_modulator(g)
+
+    @classmethod
     def areas(cls, g, u, P):
         d, q = u["duty"], g.p
         return d * q.cd * q.supply_area, (1.0 - d) * q.cd * q.exhaust_area

@@ -79,6 +79,15 @@ class Leak(Component):
         super().__init__(name, area=area, cd=cd, p_atm=p_atm, T_atm=T_atm, **kw)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this class (:mod:`components._compiled_misc`), or None."""
+        from . import _compiled_misc
+
+        if not _compiled_misc.same_kernels(g.cls, Leak):
+            return None
+        return _compiled_misc.leak(g)
+
+    @classmethod
     def port_flows(cls, g, x, u, P, T):
         q = g.p
         p, t = P["port"], T["port"]

@@ -63,6 +63,15 @@ class ProportionalValve(TwoPathModulator):
         super().__init__(name, supply_area=supply_area, exhaust_area=exhaust_area, cd=cd, **kw)
 
     @classmethod
+    def compiled(cls, g):
+        """The compiled whole-network kernel of this class (:mod:`components._compiled_misc`), or None."""
+        from . import _compiled_misc
+
+        if not _compiled_misc.same_kernels(g.cls, ProportionalValve):
+            return None
+        return _compiled_misc.proportional_valve(g)
+
+    @classmethod
     def areas(cls, g, u, P):
         q = g.p
         e = (u["command"] - P["delivery"]) / q.band

@@ -19,6 +19,7 @@ import pytest
 
 import netsim
 from components import Atmosphere, BrakeChamber, Orifice, Reservoir
+from components._compiled_flow import LINE
 from components.check_valve import CheckValve
 from components.line import Line
 from components.quick_release import QuickReleaseValve
@@ -152,9 +153,9 @@ def test_line_rates_one_line_equals_batch():
 
 
 def test_uncompiled_options_return_none():
-    """A lowpass line has no compiled kernel (its whole network falls back to
-    the numpy kernels), and subclasses that redefine an equation do not
-    inherit their parent's compiled kernel; a subclass adding only tags does."""
+    """A lowpass line is not kind 6 (its kernel is components._compiled_misc's,
+    tests/test_compiled_misc.py), and subclasses that redefine an equation do
+    not inherit their parent's compiled kernel; a subclass adding only tags does."""
     net = netsim.Network("lowpass")
     net.add(Reservoir("a", volume=1e-3, pressure=5e5))
     net.add(Reservoir("b", volume=1e-3, pressure=1e5))
@@ -163,8 +164,7 @@ def test_uncompiled_options_return_none():
     net.connect("l.b", "b.port")
     asm = net.assemble()
     (g,) = [g for g in asm.groups if g.cls is Line]
-    assert Line.compiled(g) is None
-    assert asm._compiled_rhs() is None and asm.compiled_integrator() is None
+    assert Line.compiled(g)[1] != LINE
 
     class SlowLine(Line):
         @classmethod

@@ -226,8 +226,8 @@ def test_compiled_rhs_matches_numpy_kernels(net):
 
 
 def test_compiled_rhs_only_for_compiled_types():
-    """A network with any group outside the compiled set (a lowpass line, a
-    Jobson orifice) keeps the numpy kernels; subclasses do not inherit the
+    """A network with any group outside the compiled set (a Jobson orifice)
+    keeps the numpy kernels; subclasses do not inherit the
     compiled kernel of their parent when they redefine an equation; a
     subclass that only adds tags (layouts.trailer.TestReservoir) keeps it."""
     import netsim
@@ -235,15 +235,6 @@ def test_compiled_rhs_only_for_compiled_types():
 
     asm = bobtail.build().assemble()
     assert asm._compiled_rhs() is not None  # every bobtail component has a compiled kernel
-    from components import Line, Supply
-
-    net = netsim.Network("lowpass")
-    net.add(Supply("tank", pressure=5e5))
-    net.add(Line("hose", length=2.0, bore=10e-3, model="lowpass"))
-    net.add(Reservoir("r", volume=1e-3, pressure=101325.0))
-    net.connect("tank.port", "hose.a")
-    net.connect("hose.b", "r.port")
-    assert net.assemble()._compiled_rhs() is None  # a lowpass Line has no compiled kernel
     net = netsim.Network("jobson")
     net.add(Reservoir("tank", volume=1e-3, pressure=5e5))
     net.add(Orifice("o", area=1e-6, discharge="jobson"))
