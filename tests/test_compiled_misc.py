@@ -246,19 +246,24 @@ def _ebs_stop(method, compiled, t_end=1.5, t_apply=0.1):
 
 
 def test_ebs_stop_compiled_cvode_agrees_with_numpy_cvode():
-    """1.4 s of EBS braking on dry asphalt with the sampled ThresholdABS in
-    the loop, CVODE on the numpy kernels (reference) and CVODE with the
-    compiled callback and Jacobian: distances within 1e-4 relative.
+    """1.4 s of EBS braking on dry asphalt from 80 km/h with the sampled
+    ThresholdABS in the loop, CVODE on the numpy kernels (reference) and
+    CVODE with the compiled callback and Jacobian: the same ABS cycle count
+    and distances within 1e-4 relative.
 
-    The bound: both integrate the same equations (rhs equal to rounding) at
-    rtol = 1e-6, so the distance (an integral of v over some 1500 steps)
-    differs by the two step sequences' integration errors, of order 1e-6 to
-    1e-5 relative. A sampled ABS decision shifted by one controller period
-    (1 ms) changes the tyre force for 1 ms by at most mu_peak F_z, the speed
-    by 2 mu_peak g dt = 2 * 1.0 * 9.81 * 1e-3 = 0.02 m/s, and the remaining
-    ~1.3 s of distance by 0.026 m, 1e-3 of the ~24 m: 1e-4 holds only when
-    no decision shifts, which at 1e-6 vs 1e-5 state differences is the
-    expected case (observed: 5e-9 relative, the same cycle count)."""
+    The bound: both integrate the same equations (the rhs equal to rounding,
+    above) at rtol = 1e-6, so the distance, an integral of v, differs by the
+    two step sequences' integration errors: each keeps the local error of v
+    to about rtol, and over the ~1000 steps of the run these add to at most
+    some 1e-5 relative in the worst (all same sign) case; 1e-4 is ten times
+    that. The bound is NOT loose enough to absorb a sampled ABS decision
+    shifted by one controller period (1 ms): one wheel's tyre force (at most
+    mu_peak F_z, with mu_peak = 1.17 on dry asphalt and F_z about 0.35 of the
+    weight on a front wheel under braking) changes the speed by
+    1.17 * 0.35 * 9.81 * 1e-3 = 4e-3 m/s, and the remaining 1.3 s of
+    distance by 5e-3 m, 2e-4 of the ~24 m; with states agreeing to 1e-6 no
+    decision is expected to shift (the test also requires the same number of
+    cycles). Observed: 5e-9 relative (the whole ebs-dry-abs stop: 2e-8)."""
     ref = _ebs_stop("CVODE", False)
     assert ref.cycles >= 1 and not ref.stopped and 15.0 < ref.distance < 30.0
     rep = _ebs_stop("CVODE", True)
