@@ -102,18 +102,23 @@ def _random_point(asm, rng, sample):
     return x, u
 
 
+def assert_compiled_equals_numpy(asm, x, u, rtol=1e-12):
+    """The compiled rhs at ``(x, u)`` equals the numpy kernels' to ``rtol``
+    relative (and the reference is finite); names the states that differ."""
+    asm.compiled = False
+    ref = asm.evaluate(x, u)
+    asm.compiled = True
+    d = asm.evaluate(x, u)
+    assert np.all(np.isfinite(ref))
+    bad = np.abs(d - ref) > rtol * np.abs(ref) + 1e-300
+    assert not np.any(bad), [(asm.state_names[i], d[i], ref[i]) for i in np.flatnonzero(bad)]
+
+
 def _compare(asm, n_points, seed):
     assert asm._compiled_rhs() is not None
     rng = np.random.default_rng(seed)
     for sample in range(n_points):
-        x, u = _random_point(asm, rng, sample)
-        asm.compiled = False
-        ref = asm.evaluate(x, u)
-        asm.compiled = True
-        d = asm.evaluate(x, u)
-        assert np.all(np.isfinite(ref))
-        bad = np.abs(d - ref) > 1e-12 * np.abs(ref) + 1e-300
-        assert not np.any(bad), [(asm.state_names[i], d[i], ref[i]) for i in np.flatnonzero(bad)]
+        assert_compiled_equals_numpy(asm, *_random_point(asm, rng, sample))
 
 
 @pytest.mark.parametrize("thermal,turbulent,damping", CASES)

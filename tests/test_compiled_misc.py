@@ -15,6 +15,9 @@ ProportionalValve, is compiled, and a shortened EBS stop agrees between
 compiled and numpy CVODE.
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -28,6 +31,9 @@ from components.line import Line
 from components.proportional_valve import ProportionalValve
 from layouts import stopping
 from layouts.stopping import EBSController
+
+sys.path.insert(0, str(Path(__file__).parent))
+from test_compiled_flow import assert_compiled_equals_numpy  # noqa: E402
 
 # lowpass groups: (name, n instances, kwargs per instance); a group is one state layout
 LOWPASS = {
@@ -93,14 +99,7 @@ def _random_point(asm, rng):
 
 def _compare(asm, n_points, rng):
     for _ in range(n_points):
-        x, u = _random_point(asm, rng)
-        asm.compiled = False
-        ref = asm.evaluate(x, u)
-        asm.compiled = True
-        d = asm.evaluate(x, u)
-        assert np.all(np.isfinite(ref))
-        bad = np.abs(d - ref) > 1e-12 * np.abs(ref) + 1e-300
-        assert not np.any(bad), [(asm.state_names[i], d[i], ref[i]) for i in np.flatnonzero(bad)]
+        assert_compiled_equals_numpy(asm, *_random_point(asm, rng))
 
 
 def test_compiled_misc_matches_numpy_kernels():
