@@ -80,13 +80,14 @@ import math
 import numba
 import numpy as np
 
-from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
-from netsim.gas import CP_AIR, GAMMA, R_AIR
+from netsim._fast import isentropic_temperature_scalar
+from netsim.gas import GAMMA, R_AIR
 
 from . import _compiled_flow as _cf
 from . import _compiled_mech as _cm
 from . import _compiled_misc as _cx
 from . import _compiled_valves as _cv
+from ._fast import _seat_flow as _orifice_flow  # netsim.gas.orifice_flow for one orifice: (mdot, H)
 from ._fast import chamber_acceleration_scalar
 
 ATMOSPHERE, SUPPLY, RESERVOIR, ORIFICE, MODULATOR, CHAMBER = range(6)
@@ -124,14 +125,6 @@ _MODES = {"isothermal": 0.0, "isentropic": 1.0, "adiabatic": 2.0}
 
 
 # ----------------------------------------------------------------- scalar physics
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def _orifice_flow(p1, T1, p2, T2, cda, b_lam):
-    """netsim.gas.orifice_flow for one orifice: (mdot, H) from 1 to 2."""
-    Tu = upstream_temperature_scalar(p1, T1, p2, T2, b_lam)
-    m = orifice_mass_flow_scalar(p1, Tu, p2, Tu, cda, b_lam)
-    return m, CP_AIR * Tu * m
-
-
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _pressure_rate(mode, p, T, V, dVdt, mdot, H):
     """netsim.gas.volume_pressure_rate (mode 0 isothermal, 1 isentropic, 2 adiabatic)."""
@@ -303,6 +296,22 @@ _LSLOT, _LSTATE, _LGROUP, _LINST, _LOUT = range(5)
 _NLINKCOL = 5
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _xuq(x, uw, q, tab, gi, ns):
+    """Group ``gi``'s states (its first ``ns`` rows), inputs and parameters as
+    ``(rows, instances)`` views."""
+    n = tab[gi, _N]
+    return (_mat(x, tab[gi, _SO], ns, n), _mat(uw, tab[gi, _UO], tab[gi, _NU], n),
+            _mat(q, tab[gi, _QO], tab[gi, _NQ], n))
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _pt(Pg, Tg, tab, gi):
+    """Group ``gi``'s gathered port pressures and temperatures as views."""
+    n = tab[gi, _N]
+    return _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n), _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _node_states(x, uw, tab, q, gather, n_nodes):
     """Every group's ``node`` kernel, then the port states gathered per
@@ -315,9 +324,7 @@ def _node_states(x, uw, tab, q, gather, n_nodes):
         if nvol == 0:
             continue
         n = tab[gi, _N]
-        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        X, U, Q = _xuq(x, uw, q, tab, gi, tab[gi, _NS])
         lo = tab[gi, _VLO]
         _node(tab[gi, _KIND], X, U, Q, _mat(Pn, lo, nvol, n), _mat(Tn, lo, nvol, n))
     ng = gather.size
@@ -332,12 +339,8 @@ def _node_states(x, uw, tab, q, gather, n_nodes):
 @numba.njit(cache=True, error_model="numpy")
 def _group_output(x, uw, tab, q, Pg, Tg, gi, inst, out_id):
     """:func:`_output` ``out_id`` of instance ``inst`` of the group in table row ``gi``."""
-    n = tab[gi, _N]
-    X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-    U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-    Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-    P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
-    T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+    X, U, Q = _xuq(x, uw, q, tab, gi, tab[gi, _NS])
+    P, T = _pt(Pg, Tg, tab, gi)
     return _output(tab[gi, _KIND], out_id, X, U, Q, P, T, inst)
 
 
@@ -367,10 +370,16 @@ def _copy(u):
 def linked_inputs(x, u, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
     """The input vector the derivatives of :func:`rhs` see at ``(x, u)``: a
     copy of ``u`` with every link's value in its target's slot."""
+    return _linked(x, u, tab, q, gather, links, n_nodes)[0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _linked(x, u, tab, q, gather, links, n_nodes):
+    """``(u with the links' values, Pg, Tg)`` at ``(x, u)``."""
     uw = _copy(u)
     Pg, Tg = _node_states(x, uw, tab, q, gather, n_nodes)
     _apply_links(x, uw, tab, q, Pg, Tg, links)
-    return uw
+    return uw, Pg, Tg
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -393,11 +402,8 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
         if nf == 0:
             continue
         n = tab[gi, _N]
-        X = _mat(x, tab[gi, _SO], tab[gi, _NS], n)
-        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
-        P = _mat(Pg, tab[gi, _PLO], tab[gi, _NP], n)
-        T = _mat(Tg, tab[gi, _PLO], tab[gi, _NP], n)
+        X, U, Q = _xuq(x, uw, q, tab, gi, tab[gi, _NS])
+        P, T = _pt(Pg, Tg, tab, gi)
         lo = tab[gi, _FLO]
         _flows(tab[gi, _KIND], X, U, Q, P, T, _mat(mf, lo, nf, n), _mat(hf, lo, nf, n))
     # net inflow into each node = minus the flows into the flow elements, summed
@@ -413,12 +419,9 @@ def rhs(x, u, dx, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes):
         if ns == 0:
             continue
         n = tab[gi, _N]
-        X = _mat(x, tab[gi, _SO], ns, n)
-        U = _mat(uw, tab[gi, _UO], tab[gi, _NU], n)
-        Q = _mat(q, tab[gi, _QO], tab[gi, _NQ], n)
+        X, U, Q = _xuq(x, uw, q, tab, gi, ns)
         npo = tab[gi, _NP]
-        P = _mat(Pg, tab[gi, _PLO], npo, n)
-        T = _mat(Tg, tab[gi, _PLO], npo, n)
+        P, T = _pt(Pg, Tg, tab, gi)
         M = np.empty((npo, n))
         H = np.empty((npo, n))
         jv = 0
@@ -486,9 +489,7 @@ def variables(x, u, tab, port_is_flow, q, gather, flow_nodes, links, n_nodes, re
     """Output variables at ``(x, u)``: for each row ``(group row, instance,
     output id)`` of ``req`` the :func:`_output` value, with the links
     evaluated first (as the numpy path's outputs see them)."""
-    uw = _copy(u)
-    Pg, Tg = _node_states(x, uw, tab, q, gather, n_nodes)
-    _apply_links(x, uw, tab, q, Pg, Tg, links)
+    uw, Pg, Tg = _linked(x, u, tab, q, gather, links, n_nodes)
     out = np.empty(req.shape[0])
     for k in range(req.shape[0]):
         out[k] = _group_output(x, uw, tab, q, Pg, Tg, req[k, 0], req[k, 1], req[k, 2])

@@ -20,7 +20,7 @@ import math
 
 import numba
 
-from netsim._fast import isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
+from netsim._fast import _plain, isentropic_temperature_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar
 from netsim.gas import CP_AIR as _CP
 from netsim.gas import R_AIR as _R
 
@@ -131,18 +131,7 @@ def chamber_acceleration(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_sto
                                        viscous, mass, coulomb, stick_velocity, stick_time)
 
 
-# numba's DUFunc wrapper costs about 1 us of Python per call on top of the
-# plain numpy ufunc it builds for the declared float64 signature; the kernels
-# call these tens of times per right-hand side, so export the numpy ufuncs
-# (the DUFuncs stay referenced in _DUFUNCS, which keeps their code alive).
-_DUFUNCS = {}
-
-
-def _plain(f):
-    _DUFUNCS[f.__name__] = f
-    return getattr(f, "ufunc", f)
-
-
+# export the plain numpy ufuncs behind numba's DUFuncs (netsim._fast._plain says why)
 karnopp_friction = _plain(karnopp_friction)
 stop_force = _plain(stop_force)
 seat_area = _plain(seat_area)

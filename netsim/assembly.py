@@ -566,9 +566,10 @@ class Assembly:
         return None if make is None else (make, layout)
 
     def _structure(self):
-        from .solver import jacobian_structure
+        """:func:`netsim.solver.jacobian_structure`, computed once per assembly."""
+        from .solver import _cached, jacobian_structure
 
-        return jacobian_structure(self)
+        return _cached(self, "jacobian_structure", jacobian_structure)
 
     def compiled_integrator(self, method: str = "Rosenbrock23"):
         """The compiled backend's segment integrator on this network (the

@@ -309,10 +309,10 @@ class _CvodeStepper:
     def __init__(self, asm, rtol, atol_vec, max_step):
         import sksundae
 
-        from .solver import _band_order, _ColoredJacobian, _cvode_jacfn, _cvode_rhsfn
+        from .solver import _band_order, _cached, _ColoredJacobian, _cvode_jacfn, _cvode_rhsfn
 
         n = asm.n_states
-        perm, bw = _band_order(asm) if n else (np.arange(n), 0)
+        perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(n)
         self.perm, self.inv = perm, inv
@@ -330,7 +330,7 @@ class _CvodeStepper:
             # the colored Jacobian also for dense systems: a restart needs a
             # fresh Jacobian, and CVODE's own difference quotients cost one
             # right-hand side per state
-            opts["jacfn"] = _cvode_jacfn(_ColoredJacobian(asm), perm, inv, box)
+            opts["jacfn"] = _cvode_jacfn(_cached(asm, "colored_jacobian", _ColoredJacobian), perm, inv, box)
         self.solver = sksundae.cvode.CVODE(rhsfn, **opts)
 
     def restart(self, t, x, fun, t_bound):
@@ -426,7 +426,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
     (same parameters as :func:`netsim.solver.simulate`)."""
     from .results import Result
-    from .solver import _COMPILED_METHODS, _run_arguments, _segment_fun, _signals
+    from .solver import _COMPILED_METHODS, _grid_and_breakpoints, _run_arguments, _segment_fun, _signals
 
     t0, t1, dt, rtol, atol, max_step = _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step)
     if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Iterable):
@@ -442,18 +442,8 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
 
     # ---- events: output grid, signal breakpoints, samples
     tol = 1e-9 * max(1.0, abs(t1))
-    n_out = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
-    grid = t0 + dt * np.arange(n_out)
-    if grid[-1] < t1 - 1e-12 * max(1.0, t1):
-        grid = np.append(grid, t1)
-    bps = set()
-    for s in sigs.values():
-        bps.update(s.breakpoints(t0, t1))
-    for bp in breakpoints:
-        bp = float(bp)
-        if t0 < bp < t1:
-            bps.add(bp)
-    raw = [(float(t), 0, None) for t in sorted(bps)]                  # 0: signal edge
+    grid, bps = _grid_and_breakpoints(sigs, t0, t1, dt, breakpoints)
+    raw = [(float(t), 0, None) for t in bps]                          # 0: signal edge
     raw += [(float(t), 1, None) for t in grid]                        # 1: output sample
     for k, b in enumerate(bound):
         n = int(math.floor((t1 - t0 - b.offset) / b.period + 1e-9)) + 1

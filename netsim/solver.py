@@ -360,6 +360,23 @@ def _make_integrator(asm, method, rtol, atol_vec, max_step):
     return integrate
 
 
+def _grid_and_breakpoints(sigs, t0, t1, dt, breakpoints):
+    """The output grid (``dt`` apart, plus ``t1``) and the sorted breakpoints
+    strictly inside (t0, t1): the signals' and the ones given to simulate."""
+    n_out = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
+    grid = t0 + dt * np.arange(n_out)
+    if grid[-1] < t1 - 1e-12 * max(1.0, t1):
+        grid = np.append(grid, t1)
+    bps = set()
+    for s in sigs.values():
+        bps.update(s.breakpoints(t0, t1))
+    for b in breakpoints:
+        b = float(b)
+        if t0 < b < t1:
+            bps.add(b)
+    return grid, sorted(bps)
+
+
 def _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step):
     """The checked run arguments of a simulation: ``(t0, t1, dt, rtol, atol, max_step)``."""
     t0 = float(t_start)
@@ -394,18 +411,8 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     x = asm.initial(initial)
 
     # output grid and segment boundaries
-    n_out = int(math.floor((t1 - t0) / dt + 1e-9)) + 1
-    grid = t0 + dt * np.arange(n_out)
-    if grid[-1] < t1 - 1e-12 * max(1.0, t1):
-        grid = np.append(grid, t1)
-    bps = set()
-    for s in sigs.values():
-        bps.update(s.breakpoints(t0, t1))
-    for b in breakpoints:
-        b = float(b)
-        if t0 < b < t1:
-            bps.add(b)
-    edges = [t0] + sorted(bps) + [t1]
+    grid, bps = _grid_and_breakpoints(sigs, t0, t1, dt, breakpoints)
+    edges = [t0] + bps + [t1]
     # samples within rounding of a breakpoint are taken exactly at it (right-continuous)
     for e in edges:
         grid[np.abs(grid - e) <= 1e-9 * max(1.0, abs(e))] = e
