@@ -425,8 +425,7 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
              initial=None, t_start=0.0, max_step=None, breakpoints=()):
     """The controlled run behind ``Network.simulate(..., controllers=[...])``
     (same parameters as :func:`netsim.solver.simulate`)."""
-    from .results import Result
-    from .solver import _COMPILED_METHODS, _grid_and_breakpoints, _run_arguments, _segment_fun, _signals
+    from .solver import _COMPILED_METHODS, _grid_and_breakpoints, _result, _run_arguments, _segment_fun, _signals
 
     t0, t1, dt, rtol, atol, max_step = _run_arguments(t_start, t_end, output_step, rtol, atol, method, max_step)
     if isinstance(controllers, (str, bytes)) or not isinstance(controllers, Iterable):
@@ -601,19 +600,6 @@ def simulate(asm, controllers, t_end, output_step=1e-3, inputs=None, rtol=1e-6, 
         pos = np.searchsorted(ht, time + tol, side="right") - 1
         U[:, i] = hv[np.clip(pos, 0, None)]
         commands[asm.input_names[i]] = (ht, hv)
-    with np.errstate(all="ignore"):
-        _, outs = asm.evaluate(X, U, want_outputs=True)
-    data = {name: X[:, i] for i, name in enumerate(asm.state_names)}
-    data.update(outs)
-    for i, name in enumerate(asm.input_names):
-        data[name] = U[:, i]
-    bad = [k for k, v in data.items() if not np.all(np.isfinite(v))]
-    if bad:
-        raise SolverError(f"network {asm.network.name!r}: non-finite values in {', '.join(bad[:8])}")
-    units = dict(zip(asm.state_names, asm.state_units))
-    units.update(zip(asm.variable_names, asm.variable_units))
-    units.update((n, s.unit) for n, s in zip(asm.input_names, asm.input_specs))
-    res = Result(time=time, data=data, units=units, network=asm.network.name, stats=stats,
-                 states=X, state_names=asm.state_names)
+    res = _result(asm, time, X, U, stats)
     res.commands = commands
     return res

@@ -479,6 +479,12 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     U = np.repeat(u_base[None, :], time.size, axis=0)
     for n, s in sigs.items():
         U[:, asm.input_index[n]] = s.evaluate(time)
+    return _result(asm, time, X, U, stats)
+
+
+def _result(asm, time, X, U, stats):
+    """The :class:`Result` of a run: states ``X`` and inputs ``U`` at ``time``,
+    every output evaluated once on the whole trajectory, all checked finite."""
     with np.errstate(all="ignore"):
         _, outs = asm.evaluate(X, U, want_outputs=True, derivatives=False)
     data = {name: X[:, i] for i, name in enumerate(asm.state_names)}
