@@ -385,13 +385,9 @@ class _CompiledStepper:
     starts again from a small step."""
 
     def __init__(self, asm, method, rtol, atol_vec, max_step):
-        self.integ = asm.compiled_integrator(method)
-        if self.integ is None:
-            why = (" (or it has signal links, net.link, from outputs the compiled kernels do not evaluate)"
-                   if asm.links is not None else "")
-            raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
-                             f"(components._compiled) and only signal links they evaluate; "
-                             f"{asm.network.name!r} has not{why}")
+        from .solver import _compiled_integrator
+
+        self.integ = _compiled_integrator(asm, method)
         self.method = method
         self.asm, self.rtol, self.atol, self.max_step = asm, rtol, atol_vec, max_step
 
@@ -411,9 +407,10 @@ class _CompiledStepper:
                                                asm.state_scale, self.max_step, self.h, **kw)
         asm.nfev += nf
         if status != 0 or done < 1 or not np.all(np.isfinite(Y[0])):
-            why = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
+            from .solver import COMPILED_STATUS
+
             raise SolverError(f"{self.method} failed between t = {self.t:.6g} s and {t:.6g} s: "
-                              f"{why.get(status, 'non-finite state')}")
+                              f"{COMPILED_STATUS.get(status, 'non-finite state')}")
         self.t, self.x = t, Y[0].copy()
         self.resume = True
         if h > 0 and math.isfinite(h):

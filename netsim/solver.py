@@ -245,10 +245,13 @@ class _ColoredJacobian:
         return J
 
 
-def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
-    """``method="Rosenbrock23"`` or ``"NDF"``: each segment integrated in
-    compiled code (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for
-    networks with a compiled right-hand side and piecewise-constant inputs."""
+COMPILED_STATUS = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
+"""What the compiled integrators' failure statuses mean."""
+
+
+def _compiled_integrator(asm, method):
+    """``asm.compiled_integrator(method)``, or an InputError saying why the
+    network cannot use it."""
     integ = asm.compiled_integrator(method)
     if integ is None:
         why = (" (or it has signal links, net.link, from outputs the compiled kernels do not evaluate)"
@@ -256,7 +259,14 @@ def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
         raise InputError(f"method={method!r} needs a network whose components all have compiled kernels "
                          f"(components._compiled) and only signal links they evaluate; {asm.network.name!r} "
                          f"has not{why}")
-    messages = {-1: "too many steps (200000)", -2: "step size underflow (non-finite or too stiff derivative)"}
+    return integ
+
+
+def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
+    """``method="Rosenbrock23"`` or ``"NDF"``: each segment integrated in
+    compiled code (:meth:`~netsim.assembly.Assembly.compiled_integrator`), for
+    networks with a compiled right-hand side and piecewise-constant inputs."""
+    integ = _compiled_integrator(asm, method)
 
     def integrate(fun, a, b, x0, t_eval):
         Y, status, nf, nj, _, done = integ(x0, fun.inputs(a), a, t_eval, rtol, atol_vec, asm.state_scale,
@@ -264,7 +274,7 @@ def _compiled_segment_integrator(asm, method, rtol, atol_vec, max_step):
         asm.nfev += nf
         ok = status == 0 and np.all(np.isfinite(Y))
         return _Segment(np.asarray(t_eval)[:done], Y[:done].T, ok,
-                        "ok" if ok else messages.get(status, "non-finite state"), nf, nj)
+                        "ok" if ok else COMPILED_STATUS.get(status, "non-finite state"), nf, nj)
 
     return integrate
 
