@@ -69,7 +69,15 @@ def _checked_rhs(asm, t, y, u, where):
         if len(where) > 1:
             if where[1] == 0:
                 where[2] = t
+                where[4] = [asm.state_names[i] for i in np.flatnonzero(~np.isfinite(dx))[:6]]
             where[1] += 1
+            calls = asm.nfev - where[3]
+            if where[1] >= NONFINITE_TRIALS and 2 * where[1] > calls:
+                raise SolverError(
+                    f"network {asm.network.name!r}: integration stopped at t = {t:.6g} s: {where[1]} of the "
+                    f"segment's {calls} right-hand-side evaluations gave non-finite derivatives (the first at "
+                    f"t = {where[2]:.6g} s), so the integrator cannot step past this state - the model is not "
+                    f"defined there; at the last trial state: {_diagnose(asm, t, y, u)}")
             return dx
         raise SolverError(
             f"network {asm.network.name!r}: non-finite derivative at t = {t:.6g} s; {_diagnose(asm, t, y, u)}")
@@ -166,6 +174,17 @@ class _Segment:
 
 MAX_STEPS = 200000
 """Default step limit of every integrator (``simulate(max_steps=...)``)."""
+
+NONFINITE_TRIALS = 1000
+"""A segment stops with a :class:`SolverError` once this many right-hand-side
+evaluations at the integrator's trial states have given non-finite
+derivatives and they are more than half of the segment's evaluations: the
+integrator is then creeping towards a state where the model is undefined
+(each step's trial crosses it and is rejected, the next is shorter), and
+would otherwise spend its whole step limit there (a one-state model:
+200 000 steps, about a million evaluations, a minute). An occasional
+rejected trial (a valve's table end, a Newton iterate through zero) is far
+below both."""
 
 RHS_CALLS_PER_STEP = 20
 """CVODE counts its steps per output interval (SUNDIALS' ``mxstep``); the
@@ -732,7 +751,9 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
     stats = {"nfev": 0, "njev": 0, "nlu": 0, "segments": len(edges) - 1}
     wall = _time.perf_counter()
     nfev0 = asm.nfev
-    where = [t0, 0, None]  # last rhs time; non-finite derivatives at trial states: count, first time
+    # last rhs time; non-finite derivatives at trial states: count, first time; rhs calls before the segment
+    # and the states whose derivatives were the first non-finite ones
+    where = [t0, 0, None, 0, None]
     for a, b in zip(edges[:-1], edges[1:]):
         u = u_base.copy()
         for i, s in const_idx:
@@ -754,7 +775,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
         if not np.all(np.isfinite(dx0)):  # at an accepted state: no step can start from it
             raise SolverError(f"network {asm.network.name!r}: non-finite derivative at t = {a:.6g} s (start of "
                               f"the segment [{a:.6g}, {b:.6g}] s); {_diagnose(asm, a, x, u)}")
-        where[1] = 0
+        where[1], where[3] = 0, asm.nfev
         with np.errstate(all="ignore"):
             try:
                 sol = integrator(fun, a, b, x, t_eval_run)
@@ -763,7 +784,7 @@ def simulate(asm, t_end, output_step=1e-3, inputs=None, rtol=1e-6, atol=1e-6, me
             except Exception as exc:
                 raise SolverError(
                     f"network {asm.network.name!r}: integration failed near t = {where[0]:.6g} s "
-                    f"(segment [{a:.6g}, {b:.6g}] s): {exc}"
+                    f"(segment [{a:.6g}, {b:.6g}] s): {exc}{_trials(where)}"
                 ) from exc
         if not sol.success or not np.all(np.isfinite(sol.y)):
             raise SolverError(_failure(asm, method, sol, a, b, x, u, t_eval_run, where))
@@ -808,12 +829,17 @@ def _failure(asm, method, sol, a, b, x, u, t_eval, where=None):
     why = sol.message if sol.success is False else "non-finite state"
     hint = (" - raise max_steps if the run is merely long, else a parameter makes the model too stiff"
             if "too many steps" in why else " - likely a parameter making the model too stiff or unstable")
-    trial = ""
-    if where is not None and where[1]:
-        trial = (f" ({where[1]} right-hand-side evaluations at the integrator's trial states gave non-finite "
-                 f"derivatives, the first at t = {where[2]:.6g} s)")
+    trial = _trials(where) if where is not None else ""
     return (f"network {asm.network.name!r}: integrator {method} failed {when} (segment [{a:.6g}, {b:.6g}] s): "
             f"{why}{trial}; state at t = {t_last:.6g} s: {_diagnose(asm, t_last, x_last, u, hint)}")
+
+
+def _trials(where):
+    """What a failure message says of the trial states with non-finite derivatives (``where``, :func:`simulate`)."""
+    if not where[1]:
+        return ""
+    return (f" ({where[1]} right-hand-side evaluations at the integrator's trial states gave non-finite "
+            f"derivatives, the first at t = {where[2]:.6g} s, in {', '.join(where[4])})")
 
 
 def _result(asm, time, X, U, stats):

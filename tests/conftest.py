@@ -116,6 +116,20 @@ SLOW = {
     "tests/test_euler_reference.py::test_small_step_arrival_converges",
     "tests/test_compiled_trailer_relay_modulator.py::test_tractor_trailer_rosenbrock_runs",
     "tests/test_first_minutes.py::test_margins_of_a_19_state_loop_agree_with_its_frequency_response",
+    # issue 14 (make test under 150 s on a fresh clone): the heaviest system-level runs of the fast tier,
+    # 5-26 s each (on a fresh cache test_cold_start's compiles a second kernel set), go to make test-slow;
+    # the fast tier keeps a lighter test of each property (the bobtail and trailer scenarios, the compiled
+    # threads, the closed random networks, the local executor's killed worker)
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[tractor_trailer-release]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[tractor_trailer-graduated]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[tractor_trailer-full-application]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[tractor_trailer-primary-loss]",
+    "tests/test_standards.py::test_release_starts_at_95_psig[trailer]",
+    "tests/test_reliability.py::test_threads_get_the_serial_answer_bit_for_bit[False]",
+    "tests/test_reliability.py::test_branch_linearizations_in_threads_get_the_serial_answer_bit_for_bit",
+    "tests/test_property_networks.py::test_random_valve_networks_stay_physical_and_conserve_mass",
+    "tests/test_study_reliability.py::test_dask_a_killed_worker_costs_only_its_own_variant",
+    "tests/test_cold_start.py::test_bobtail_identical_through_its_own_set_and_the_package_set",
 }
 
 

@@ -234,3 +234,36 @@ def test_solver_failure_names_time_and_state():
     assert "network 'failing'" in msg and "d.y" in msg
     t_fail = float(msg.split("t = ")[1].split(" ")[0])
     assert 0.09 < t_fail < 0.2  # y = exp(-t) reaches 0.9 at t = 0.105 s (the solver probes a step ahead)
+
+
+@pytest.mark.parametrize("method", ["CVODE", "BDF", "Radau"])
+def test_creeping_towards_an_undefined_state_stops_early(method):
+    """y' = -y while y >= 0.9, NaN below: every step's trial state beyond
+    y = 0.9 (t = ln(1/0.9) = 0.10536 s) is rejected and the next step is
+    shorter, so the integrator creeps towards t = 0.10536 s and never passes
+    it. Before netsim.solver.NONFINITE_TRIALS it spent its whole step limit
+    there (CVODE: 200 000 steps, 1.26 million evaluations, about a minute);
+    now it stops once the non-finite trials are most of the segment's
+    evaluations, with the time and the state in the message."""
+
+    class Bad(netsim.Component):
+        states = (netsim.StateSpec("y", "-", "decaying value", scale=1.0),)
+
+        def initial_state(self):
+            return {"y": 1.0}
+
+        @classmethod
+        def derivatives(cls, g, x, u, P, T, m, H):
+            return {"y": np.where(x["y"] < 0.9, np.nan, -x["y"])}
+
+    net = netsim.Network("failing")
+    net.add(Bad("d"))
+    with pytest.raises(SolverError) as e:
+        net.simulate(t_end=1.0, method=method)
+    msg = str(e.value)
+    assert "network 'failing'" in msg and "d.y" in msg, msg
+    if "non-finite derivatives" in msg and "evaluations gave" in msg:  # the early stop, not another failure
+        calls = int(msg.split("segment's ")[1].split(" ")[0])
+        assert netsim.solver.NONFINITE_TRIALS <= calls < 2 * netsim.solver.NONFINITE_TRIALS + 1000, msg
+    t_fail = float(msg.split("t = ")[1].split(" ")[0])
+    assert 0.09 < t_fail < 0.2, msg
