@@ -8,15 +8,14 @@ to a ``.py`` file defining ``build()`` (and optionally ``SCENARIOS``).
 from __future__ import annotations
 
 import argparse
-import importlib
 import importlib.util
 import math
-import pkgutil
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from . import registry
 from .errors import NetsimError
 from .units import PSI, to_psig
 
@@ -31,21 +30,19 @@ def load_layout(ref: str):
         mod = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(mod)  # type: ignore[union-attr]
     else:
-        try:
-            mod = importlib.import_module(f"layouts.{ref}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"layouts.{ref}":
-                raise
-            raise NetsimError(f"no layout {ref!r}; available: {', '.join(available_layouts())}") from None
+        mod = registry.layout_module(ref)
+        if mod is None:
+            raise NetsimError(f"no layout {ref!r}; available: {', '.join(available_layouts()) or 'none'} (the "
+                              f"'{registry.LAYOUTS_GROUP}' entry points of the installed packages, netsim.registry), "
+                              "or give a layout file path.py")
     if not callable(getattr(mod, "build", None)):
         raise NetsimError(f"layout {ref!r} defines no build() function")
     return mod
 
 
 def available_layouts() -> list[str]:
-    import layouts
-
-    return sorted(m.name for m in pkgutil.iter_modules(layouts.__path__) if not m.name.startswith("_"))
+    """The installed layouts by name (:func:`netsim.registry.layout_names`)."""
+    return registry.layout_names()
 
 
 def _main_pressures(res) -> list[str]:
@@ -179,7 +176,7 @@ def _cmd_check(args) -> int:
     mod = load_layout(args.layout)
     if args.standard in _SYSTEM_CHECKS:  # issue 16: the layout built with the system the check needs
         fn, takes_vehicle, build = _SYSTEM_CHECKS[args.standard]
-        net = mod.build(**{**build(), **_overrides(args.set)})
+        net = mod.build(**{**build(mod), **_overrides(args.set)})
         report = getattr(standards, fn)(net, **({"vehicle": args.vehicle} if takes_vehicle and args.vehicle else {}))
     else:
         net = mod.build(**_overrides(args.set))
@@ -198,19 +195,25 @@ def _cmd_check(args) -> int:
     return 0 if report.passed else 1
 
 
-def _breakaway_build():
-    from layouts._parking import SEVERED_HOSE_AREA
+def _breakaway_build(mod):
+    """The layout's own build of its 'breakaway' scenario (the severed trailer supply hose)."""
+    build = getattr(mod, "SCENARIOS", {}).get("breakaway", {}).get("build")
+    if build is None:
+        raise NetsimError(f"layout {mod.__name__!r} has no 'breakaway' scenario (a trailer supply line to sever)")
+    return dict(build)
 
-    return {"breakaway_area": SEVERED_HOSE_AREA}
+
+def _no_build(mod):
+    return {}
 
 
 _SYSTEM_CHECKS = {  # CLI name: (netsim.standards function, takes vehicle=, the layout's build overrides)
     # the layouts carry their parking and charging systems by default; --set parking=False leaves them out
-    "fmvss121-parking": ("parking_brake", False, dict),                                # S5.6
-    "fmvss121-breakaway": ("breakaway", False, _breakaway_build),                      # S5.8.1
-    "compressor-build-up": ("compressor_build_up", True, dict),                        # S5.1.1, S5.1.1.1
-    "low-pressure-warning": ("low_pressure_warning", False, dict),                     # S5.1.5
-    "trailer-control-differential": ("trailer_control_differential", False, dict),    # S5.3.5
+    "fmvss121-parking": ("parking_brake", False, _no_build),                            # S5.6
+    "fmvss121-breakaway": ("breakaway", False, _breakaway_build),                       # S5.8.1
+    "compressor-build-up": ("compressor_build_up", True, _no_build),                    # S5.1.1, S5.1.1.1
+    "low-pressure-warning": ("low_pressure_warning", False, _no_build),                 # S5.1.5
+    "trailer-control-differential": ("trailer_control_differential", False, _no_build),  # S5.3.5
 }
 
 

@@ -91,33 +91,44 @@ def register(cls: type, name: str | None = None) -> type:
 
 
 def _load_defaults() -> None:
+    """Register the component classes of the installed packages (:mod:`netsim.registry`:
+    the ``netsim.components`` entry points; the layouts, ``netsim.layouts``, register
+    their own classes, e.g. the FMVSS 121 test reservoir, when imported)."""
     global _DEFAULTS_LOADED
     if _DEFAULTS_LOADED:
         return
     _DEFAULTS_LOADED = True
-    import importlib
+    from . import registry
 
-    try:
-        import components
-    except ImportError:  # pragma: no cover - the engine alone
-        components = None
-    if components is not None:
-        for nm in getattr(components, "__all__", ()):
-            obj = getattr(components, nm)
+    for mod in registry.component_modules():
+        for nm in getattr(mod, "__all__", ()):
+            obj = getattr(mod, nm)
             if isinstance(obj, type) and issubclass(obj, Component):
                 register(obj)
-    try:  # the layouts register their own classes (e.g. the FMVSS 121 test reservoir) when imported
-        import layouts
-    except ImportError:  # pragma: no cover
-        return
-    for nm in getattr(layouts, "__all__", ()):
-        importlib.import_module(f"layouts.{nm}")
+    registry.layout_modules()
 
 
 def registered() -> dict[str, type]:
     """The registered component classes by file name (a copy)."""
     _load_defaults()
     return dict(_REGISTRY)
+
+
+def component_types(*names: str) -> tuple[type, ...]:
+    """The registered component classes of the type ``names``, in order: how
+    the engine's own helpers (the FMVSS 121 test rigs of :mod:`netsim.standards`)
+    use a component type without importing the package that defines it.
+
+    >>> component_types("Reservoir", "Orifice")[1].__name__
+    'Orifice'
+    """
+    reg = registered()
+    missing = [n for n in names if n not in reg]
+    if missing:
+        raise NetworkError(f"component type(s) {', '.join(map(repr, missing))} are not registered (no installed "
+                           "'netsim.components' entry point provides them, netsim.registry; known: "
+                           f"{', '.join(sorted(reg)) or 'none'})")
+    return tuple(reg[n] for n in names)
 
 
 def _type_name(comp: Component) -> str:
@@ -342,7 +353,11 @@ def from_dict(d: dict, where: str = "network dict"):
             raise FileFormatError(
                 f"{where}: component {cname!r} has unknown type {tname!r}" +
                 (f"; did you mean {', '.join(repr(c) for c in close)}?" if close else "") +
-                f" (known types: {', '.join(sorted(reg))}; others must be registered with netsim.serialize.register)")
+                (f" (known types: {', '.join(sorted(reg))}; others must be registered with netsim.serialize.register "
+                 "or come from an installed package's 'netsim.components' entry point, netsim.registry)" if reg else
+                 " (no component types are registered: no installed package declares a 'netsim.components' entry "
+                 "point - install netsim with pip install -e . - and none was registered with "
+                 "netsim.serialize.register)"))
         cls = reg[tname]
         params = e.get("params") or {}
         if not isinstance(params, dict):

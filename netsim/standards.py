@@ -249,7 +249,9 @@ def _time_to(res, name, level, direction, t_ref):
 def _service_reservoirs(network) -> list[str]:
     """The service reservoirs the release test holds: ``meta["service_reservoirs"]``,
     else every Supply and every untagged Reservoir."""
-    from components import Reservoir, Supply
+    from .serialize import component_types
+
+    Reservoir, Supply = component_types("Reservoir", "Supply")
 
     names = network.meta.get("service_reservoirs")
     if names is None:
@@ -274,9 +276,10 @@ def _release_start(network, inp, on, off, chambers, locations, p_supply, settle,
     each at the pressure at which the chambers it feeds settle at 95 psig with
     the control applied. Returns (held network, its settled Result, the
     release run's supply inputs, info)."""
-    from components import Supply
-
+    from .serialize import component_types
     from .variants import _rebuild
+
+    (Supply,) = component_types("Supply")
 
     tanks = _service_reservoirs(network)
     held = _rebuild(network, [Supply(c.name, pressure=p_supply, temperature=c.params.temperature)

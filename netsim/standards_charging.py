@@ -153,7 +153,9 @@ def compressor_build_up(network, engine_speed: float | None = None, vehicle: str
     -------
     AirSupplyReport
     """
-    from components import Reservoir
+    from .serialize import component_types
+
+    (Reservoir,) = component_types("Reservoir")
 
     ch = _charging(network)
     vehicle = vehicle or network.meta.get("vehicle", "truck")
@@ -222,7 +224,9 @@ def low_pressure_warning(network, leak_area: float = 5e-6, t_end: float = 40.0, 
     -------
     AirSupplyReport
     """
-    from components import Leak
+    from .serialize import component_types
+
+    (Leak,) = component_types("Leak")
 
     ch = _charging(network)
     switches = ch.get("warning_switches") or {}
@@ -290,7 +294,9 @@ def trailer_control_differential(network, levels=(5.0, 10.0, 15.0, 20.0, 30.0, 4
     -------
     AirSupplyReport
     """
-    from components import Orifice, Reservoir
+    from .serialize import component_types
+
+    Orifice, Reservoir = component_types("Orifice", "Reservoir")
 
     tc = network.meta.get("trailer_control")
     if not tc or not {"input", "output", "feed"} <= set(tc):

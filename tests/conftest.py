@@ -130,6 +130,14 @@ SLOW = {
     "tests/test_property_networks.py::test_random_valve_networks_stay_physical_and_conserve_mass",
     "tests/test_study_reliability.py::test_dask_a_killed_worker_costs_only_its_own_variant",
     "tests/test_cold_start.py::test_bobtail_identical_through_its_own_set_and_the_package_set",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[bobtail-abs-cycling]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[trailer-abs-cycling]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[bobtail-primary-loss]",
+    "tests/test_thermal.py::test_vehicle_scenarios_keep_chambers_below_gamma_T_source[bobtail-graduated]",
+    "tests/test_compiled_trailer_relay_modulator.py::test_trailer_scenarios_ndf_match_cvode[abs-cycling]",
+    "tests/test_study.py::test_study_dask_local_cluster_gives_the_same_table",
+    "tests/test_layouts.py::test_tractor_trailer_full_application",
+    "tests/test_valve_settling.py::test_foot_valve_is_wide_open_at_full_pedal[tractor_trailer]",
 }
 
 
