@@ -140,7 +140,8 @@ def test_ctrl_c_on_the_local_executor_keeps_the_finished_rows(tmp_path):
             print("DONE", int((study.table["error"] == "").sum()))
     """)
     env = dict(os.environ, PYTHONPATH=os.getcwd())
-    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    # -u: DONE reaches the pipe when printed, not at the interpreter's exit (where a flush could be lost)
+    proc = subprocess.Popen([sys.executable, "-u", "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=env)
     t0 = time.time()
     while time.time() - t0 < 60:
@@ -149,7 +150,7 @@ def test_ctrl_c_on_the_local_executor_keeps_the_finished_rows(tmp_path):
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert "DONE" in out, (out, err[-3000:])  # the script's stderr says where the interrupt went
+    assert "DONE" in out, (proc.returncode, out, err[-3000:])  # the exit code and stderr say where the interrupt went
     done = int(out.split("DONE")[1])
     rows = len(path.read_text().splitlines()) - 1
     assert 2 <= done == rows < 4 * len(AREAS)
