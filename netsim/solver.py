@@ -12,8 +12,10 @@ at every call.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import threading
 import time as _time
 
 import numpy as np
@@ -329,9 +331,29 @@ def band_order(S, starts=BAND_STARTS):
     return best, best_m[0]
 
 
+_BAND_CACHE: dict = {}
+"""band_order by sparsity pattern (the variants of a study share their structure)."""
+_BAND_CACHE_MAX = 64
+_BAND_LOCK = threading.Lock()
+
+
 def _band_order(asm):
-    """:func:`band_order` of the network's Jacobian sparsity pattern."""
-    return band_order(asm.jac_sparsity)
+    """:func:`band_order` of the network's Jacobian sparsity pattern, computed
+    once per pattern (tens to hundreds of milliseconds for a vehicle; a
+    study's variants of one layout share it)."""
+    S = asm.jac_sparsity.tocsr()
+    S.sort_indices()
+    key = hashlib.sha256(np.asarray(S.shape, dtype=np.int64).tobytes() + S.indptr.astype(np.int64).tobytes()
+                         + S.indices.astype(np.int64).tobytes()).hexdigest()
+    with _BAND_LOCK:
+        hit = _BAND_CACHE.get(key)
+    if hit is None:
+        hit = band_order(S)
+        with _BAND_LOCK:
+            if len(_BAND_CACHE) >= _BAND_CACHE_MAX:
+                _BAND_CACHE.pop(next(iter(_BAND_CACHE)))
+            _BAND_CACHE[key] = hit
+    return hit[0].copy(), hit[1]
 
 
 def color_columns(S):
