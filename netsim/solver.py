@@ -12,10 +12,8 @@ at every call.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
-import threading
 import time as _time
 
 import numpy as np
@@ -233,127 +231,15 @@ _CVODE_DENSE_MAX = 64
 """CVODE takes the dense direct solver up to this many states when the band is too wide for the banded one."""
 
 
-BAND_STARTS = 16
-"""How many start states :func:`band_order` tries for its Cuthill-McKee
-orderings besides scipy's own, per connected component."""
-
-_BAND_ALL_PAIRS_MAX = 2000
-"""Components up to this many states choose their starts from all-pairs hop
-distances (n^2 memory); larger ones from their lowest-degree states."""
-
-
-def _cuthill_mckee(indptr, indices, degree, start, n):
-    """Cuthill-McKee order of the connected component of ``start`` in the
-    symmetric pattern ``(indptr, indices)``: breadth first, each node's
-    unvisited neighbours in increasing degree (ties by index)."""
-    order = [start]
-    seen = {start}
-    head = 0
-    while head < len(order):
-        v = order[head]
-        head += 1
-        nb = [w for w in indices[indptr[v]:indptr[v + 1]].tolist() if w not in seen]
-        nb.sort(key=lambda w: (degree[w], w))
-        seen.update(nb)
-        order.extend(nb)
-    return order
-
-
-def band_order(S, starts=BAND_STARTS):
-    """A symmetric permutation ``perm`` of the sparsity pattern ``S`` with a
-    small bandwidth, and that bandwidth: ``S[perm][:, perm]`` has no entry
-    further than ``bw`` from its diagonal.
-
-    Reverse Cuthill-McKee started from several states per connected
-    component, keeping the ordering of the smallest bandwidth (then
-    profile): the ``starts`` states whose breadth-first level structure is
-    narrowest (its widest level bounds the band; from all-pairs hop
-    distances, for components of up to 2000 states), else the
-    lowest-degree states and the far ends of a search from them. scipy's
-    ``reverse_cuthill_mckee`` (one start, of lowest degree) is kept unless
-    this is strictly narrower. The banded LU of an implicit step costs
-    ~ n bw^2: default bobtail (327 states) 77 -> 44, service brakes alone
-    (237) 46 -> 26, tractor-trailer (697) 95 -> 71.
-
-    >>> import scipy.sparse as sp
-    >>> S = sp.diags([1, 1, 1], [-1, 0, 1], shape=(6, 6)).tocsr()[[0, 3, 1, 4, 2, 5]][:, [0, 3, 1, 4, 2, 5]]
-    >>> band_order(S)[1]
-    1
-    """
-    from scipy.sparse.csgraph import connected_components, reverse_cuthill_mckee, shortest_path
-
-    S = S.tocsr()
-    n = S.shape[0]
-    A = (abs(S) + abs(S.T)).tocsr()
-    A.setdiag(0)
-    A.eliminate_zeros()
-    A.sort_indices()
-
-    def measure(perm):
-        P = S[perm][:, perm].tocoo()
-        if not P.nnz:
-            return 0, 0
-        d = np.abs(P.row - P.col)
-        return int(d.max()), int(d.sum())
-
-    base = np.asarray(reverse_cuthill_mckee(A, symmetric_mode=True), dtype=np.intp)
-    best, best_m = base, measure(base)
-    if n < 3 or starts <= 0:
-        return best, best_m[0]
-    indptr, indices = A.indptr, A.indices
-    degree = np.diff(indptr)
-    _, comp = connected_components(A, directed=False)
-    parts = []
-    for c in np.unique(comp):
-        nodes = np.flatnonzero(comp == c)
-        # candidate starts: the states whose breadth-first level structure is narrowest (the width of
-        # the widest level bounds the Cuthill-McKee band), from all-pairs hop distances (C code)
-        if 2 < nodes.size <= _BAND_ALL_PAIRS_MAX:
-            D = shortest_path(A[nodes][:, nodes], unweighted=True, directed=False)
-            width = np.array([np.bincount(row.astype(np.intp)).max() for row in D])
-            ecc = D.max(axis=1)
-            cand = list(nodes[np.lexsort((-ecc, width))][:starts])
-        else:  # a large component: the lowest-degree states and the far ends of a search from them
-            cand = list(nodes[np.argsort(degree[nodes], kind="stable")][:starts])
-            cand += [_cuthill_mckee(indptr, indices, degree, int(s0), n)[-1] for s0 in cand]
-        orders = []
-        for s0 in dict.fromkeys(int(x) for x in cand):
-            o = _cuthill_mckee(indptr, indices, degree, s0, n)[::-1]
-            sub = np.asarray(o, dtype=np.intp)
-            Q = S[sub][:, sub].tocoo()
-            d = np.abs(Q.row - Q.col)
-            orders.append(((int(d.max()) if d.size else 0, int(d.sum())), sub))
-        parts.append(min(orders, key=lambda t: t[0])[1])
-    perm = np.concatenate(parts) if parts else base
-    m = measure(perm)
-    if m < best_m and m[0] < best_m[0]:
-        best, best_m = perm, m
-    return best, best_m[0]
-
-
-_BAND_CACHE: dict = {}
-"""band_order by sparsity pattern (the variants of a study share their structure)."""
-_BAND_CACHE_MAX = 64
-_BAND_LOCK = threading.Lock()
-
-
 def _band_order(asm):
-    """:func:`band_order` of the network's Jacobian sparsity pattern, computed
-    once per pattern (tens to hundreds of milliseconds for a vehicle; a
-    study's variants of one layout share it)."""
+    """Reverse Cuthill-McKee ordering of the states and the resulting bandwidth."""
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
     S = asm.jac_sparsity.tocsr()
-    S.sort_indices()
-    key = hashlib.sha256(np.asarray(S.shape, dtype=np.int64).tobytes() + S.indptr.astype(np.int64).tobytes()
-                         + S.indices.astype(np.int64).tobytes()).hexdigest()
-    with _BAND_LOCK:
-        hit = _BAND_CACHE.get(key)
-    if hit is None:
-        hit = band_order(S)
-        with _BAND_LOCK:
-            if len(_BAND_CACHE) >= _BAND_CACHE_MAX:
-                _BAND_CACHE.pop(next(iter(_BAND_CACHE)))
-            _BAND_CACHE[key] = hit
-    return hit[0].copy(), hit[1]
+    perm = np.asarray(reverse_cuthill_mckee((S + S.T).tocsr(), symmetric_mode=True), dtype=np.intp)
+    P = S[perm][:, perm].tocoo()
+    bw = int(np.max(np.abs(P.row - P.col))) if P.nnz else 0
+    return perm, bw
 
 
 def color_columns(S):
