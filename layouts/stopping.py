@@ -40,6 +40,7 @@ Vehicle data (assumed unless noted; ``docs/tutorials/abs.md``):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -51,11 +52,11 @@ from components.vehicle import G, Vehicle
 from components.wheel import Wheel
 from layouts import bobtail, trailer as trailer_layout, tractor_trailer
 from layouts._common import merged
-from netsim.controllers import StopWhen
+from netsim.controllers import Controller, StopWhen
 from netsim.units import LBF, psig
 
 __all__ = ["DEFAULTS", "SCENARIOS", "build", "controllers", "run", "metrics", "StopReport", "ideal_stop",
-           "ideal_for"]
+           "ideal_for", "MODES", "wheel_end", "ModePlant", "mode_plants", "PWMSlipABS", "pwm_controllers"]
 
 LB = LBF / G  # one pound mass [kg]
 
@@ -247,13 +248,19 @@ def build(**overrides) -> netsim.Network:
     return net
 
 
-def controllers(net, abs: bool = True, period: float = 1e-3, v_stop: float = 0.1, **abs_params):
+def controllers(net, abs: bool = True, period: float = 1e-3, v_stop: float = 0.1, make_abs=None, **abs_params):
     """The controllers of a stop: a :class:`ThresholdABS` per modulator (if
     ``abs``; select-low over the trailer's wheels) and a
     :class:`~netsim.controllers.StopWhen` ending the run when the vehicle
-    speed falls below ``v_stop`` [m/s]."""
+    speed falls below ``v_stop`` [m/s].
+
+    ``make_abs(net, period=..., **abs_params)``, if given, returns the ABS
+    controllers instead of the ThresholdABS ones (for example
+    :func:`pwm_controllers`)."""
     out = []
-    if abs:
+    if abs and make_abs is not None:
+        out.extend(make_abs(net, period=period, **abs_params))
+    elif abs:
         for mod, wheels in net.meta["stopping"]["modulators"].items():
             out.append(ThresholdABS(mod, wheels, period=period, **abs_params))
     out.append(StopWhen("vehicle.v", below=v_stop, period=period))
@@ -375,15 +382,17 @@ def metrics(net, res: netsim.Result, t_apply: float, v_cut: float = 1.5) -> Stop
 
 
 def run(abs: bool = True, t_end: float = 12.0, t_apply: float = 0.1, output_step: float = 1e-3,
-        period: float = 1e-3, abs_params: dict | None = None, rtol: float = 1e-6, **overrides) -> StopReport:
+        period: float = 1e-3, abs_params: dict | None = None, rtol: float = 1e-6, make_abs=None,
+        **overrides) -> StopReport:
     """Build, brake fully at ``t_apply`` and stop; returns the :class:`StopReport`.
 
     With ``control="pneumatic"`` the foot valve's pedal steps to full travel;
     with ``control="ebs"`` an :class:`EBSController` commands full pressure
-    (the tank pressure) on both axle valves instead.
+    (the tank pressure) on both axle valves instead. ``make_abs``: see
+    :func:`controllers` (default: a :class:`ThresholdABS` per modulator).
     """
     net = build(**overrides)
-    ctrls = controllers(net, abs=abs, period=period, **(abs_params or {}))
+    ctrls = controllers(net, abs=abs, period=period, make_abs=make_abs, **(abs_params or {}))
     inputs = {}
     if "apply" in net:
         inputs["apply.opening"] = netsim.signals.Step(t_apply, 0.0, 1.0)
@@ -424,3 +433,337 @@ SCENARIOS = {
 """Named stops: ``run(**SCENARIOS[name]["run"])``. An 80 km/h stop on ice
 lasts about 45 s of simulated time: minutes of wall time on the two-wheel-end
 rig, much longer on the bobtail (the ``ice-*`` and ``split-*`` entries)."""
+
+
+# --------------------------------------------------------------------------- a wheel-end pressure loop
+MODES = {"build": (0.0, 0.0), "hold": (1.0, 0.0), "exhaust": (1.0, 1.0)}
+"""The ABS modulator's modes as its solenoid inputs ``(hold, exhaust)``
+(:class:`~components.SolenoidModulator`)."""
+
+
+def wheel_end(net, end: str, supply_pressure: float) -> netsim.Network:
+    """One wheel end of a :func:`build` network on its own: a
+    :class:`~components.Supply` ``delivery`` at ``supply_pressure`` [Pa,
+    absolute] (the foot / relay valve's delivery during a full application;
+    an input, ``delivery.pressure``) feeding copies of the network's modulator
+    ``mod_<end>``, its hose ``hose_<end>`` if it has one (the full bobtail; the
+    reduced one has none) and chamber ``chamber_<end>`` (same parameters,
+    renamed ``mod``, ``hose``, ``chamber``); exhaust to ``atm``.
+
+    The chamber's push-rod force drives the wheel only through a one-way
+    signal link in the stopping network, so the pneumatic wheel end on its
+    own has the same equations as inside it, with the upstream pressure
+    frozen.
+
+    >>> net = build(reduced=True)
+    >>> we = wheel_end(net, "fl", 700e3)
+    >>> we.state_names
+    ('mod.s_supply', 'mod.s_exhaust', 'chamber.p', 'chamber.m', 'chamber.x', 'chamber.v')
+    """
+    from components import BrakeChamber, Line, SolenoidModulator, Supply
+
+    if f"mod_{end}" not in net or f"chamber_{end}" not in net:
+        raise netsim.ParameterError(f"wheel_end: network {net.name!r} has no mod_{end} / chamber_{end}")
+    if not (math.isfinite(supply_pressure) and supply_pressure > 101325.0):
+        raise netsim.ParameterError(f"wheel_end: supply_pressure must be an absolute pressure above atmospheric "
+                                    f"[Pa], not {supply_pressure!r}")
+    ch = net[f"chamber_{end}"]
+    we = netsim.Network(f"wheel_end_{end}")
+    we.add(Supply("delivery", pressure=float(supply_pressure), temperature=ch.params.temperature))
+    we.add(SolenoidModulator("mod", **net[f"mod_{end}"].params.model_dump()))
+    we.add(BrakeChamber("chamber", **ch.params.model_dump()))
+    we.add(Atmosphere("atm", temperature=ch.params.temperature))
+    we.connect("delivery.port", "mod.supply")
+    we.connect("mod.exhaust", "atm.port")
+    if f"hose_{end}" in net:
+        hose = net[f"hose_{end}"].params.model_dump()
+        we.add(Line("hose", **hose))
+        we.connect("mod.delivery", "hose.a")
+        we.connect("hose.b", "chamber.port")
+    else:
+        we.connect("mod.delivery", "chamber.port")
+    return we
+
+
+@dataclass
+class ModePlant:
+    """One mode of a wheel end linearized at a chamber pressure (:func:`mode_plants`)."""
+
+    mode: str                   #: "build", "hold" or "exhaust"
+    pressure: float             #: chamber pressure of the point [Pa, absolute]
+    rate: float                 #: chamber pressure rate dp/dt at the point with the mode's valves open [Pa/s]
+    pressure_pole: float        #: d(dp/dt)/dp of the linearization [1/s] (0: the pressure integrates)
+    system: object = field(repr=False)   #: the control.StateSpace from netsim's linearize (input delivery.pressure)
+    warnings: list = field(default_factory=list, repr=False)  #: its linearization warnings
+
+    @property
+    def time_constant(self) -> float:
+        """``-1 / pressure_pole`` [s] (inf for an integrating pressure)."""
+        return -1.0 / self.pressure_pole if self.pressure_pole < 0 else math.inf
+
+
+def mode_plants(we: netsim.Network, pressure: float, settle: float = 1.0) -> dict[str, ModePlant]:
+    """The wheel end :func:`wheel_end` linearized in each of its :data:`MODES`
+    with the chamber at rest at ``pressure`` [Pa, absolute].
+
+    The point: the chamber is filled from a supply *at* ``pressure`` for
+    ``settle`` seconds (the pressure equalizes and the piston comes to rest on
+    the brake; the chamber gas keeps the temperature of its adiabatic fill),
+    then the supply is set back to the wheel end's ``delivery`` pressure and
+    the diaphragms to the mode's targets (fully open or closed; the
+    solenoids' lag is a state of the linear model). In hold this point is an
+    equilibrium; in build and exhaust it is a point of a trajectory (the
+    linearization warns so), and ``rate`` is the mode's pressure rate there.
+
+    Because the modulator's orifice flows are linear in the diaphragm opening,
+    ``rate`` is also the exact one-sided gain from the opening (0 -> 1) to
+    dp/dt; the linearization's own entry for it is the mean of the slopes
+    on either side of the diaphragm's stop (it warns of a kink), half of it.
+
+    Returns
+    -------
+    dict
+        ``{mode: ModePlant}``.
+    """
+    import warnings
+
+    from netsim.linearize import OperatingPoint
+
+    p_s = we["delivery"].params.pressure
+    if not (math.isfinite(pressure) and 101325.0 < pressure < p_s):
+        raise netsim.ParameterError(f"mode_plants: pressure must lie between atmospheric and the delivery pressure "
+                                    f"({p_s:.0f} Pa), not {pressure!r}")
+    asm = we.assemble()
+    fill = we.simulate(settle, output_step=settle / 100, inputs={"delivery.pressure": float(pressure)})
+    x_rest = fill.states[-1].copy()
+    ip = asm.state_index["chamber.p"]
+    out = {}
+    for mode, (hold, exhaust) in MODES.items():
+        x = x_rest.copy()
+        x[asm.state_index["mod.s_supply"]] = 1.0 - hold
+        x[asm.state_index["mod.s_exhaust"]] = exhaust
+        u = asm.u0.copy()
+        u[asm.input_index["mod.hold"]], u[asm.input_index["mod.exhaust"]] = hold, exhaust
+        at = OperatingPoint(we, x, u, message="given, not solved")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sys = we.linearize(["delivery.pressure"], ["chamber.p"], at=at, name=f"{we.name}_{mode}")
+        out[mode] = ModePlant(mode=mode, pressure=float(x[ip]), rate=float(at.derivative[ip]),
+                              pressure_pole=float(sys.A[ip, ip]), system=sys,
+                              warnings=[str(w.message) for w in caught])
+    return out
+
+
+class PWMSlipABS(Controller):
+    """Wheel-slip ABS with an inner chamber-pressure loop, realised by pulse-width
+    modulation of one :class:`~components.SolenoidModulator`'s solenoids
+    (``docs/tutorials/controller_design.md`` designs it).
+
+    **Inner loop (pressure).** Every ``pwm_period`` the controller reads the
+    chamber pressure ``p`` and asks for the pressure rate
+    ``r = gain * (p_demand - p)`` [Pa/s]. The modulator in hold keeps the
+    chamber pressure (it integrates: dp/dt = 0), and a fraction ``d`` of a
+    PWM period in build (exhaust) changes it on average by ``d`` times the
+    build (exhaust) rate, so the duty is ``d = r / build_rate`` for ``r > 0``
+    and ``r / exhaust_rate`` for ``r < 0`` (``build_rate``, ``exhaust_rate``
+    the magnitudes of the mode rates at the design point, from
+    :func:`mode_plants`), clipped to [-1, 1] and rounded to whole samples:
+    the first ``n = round(|d| N)`` of the period's ``N = pwm_period /
+    period`` samples in build (or exhaust), the rest in hold. The linearized
+    loop is then ``gain / (s (lag s + 1))`` times the PWM's delay (about half
+    a period): crossover about ``gain`` [rad/s]. The pressure settles to
+    within the duty's resolution, a pressure error of about
+    ``rate / (2 N gain)`` (a pulse of one sample).
+
+    **Outer loop (slip).** Without ``demand``, the controller passes the
+    driver's pressure through (build) until a wheel's slip exceeds
+    ``slip_on``; from then on (until the vehicle is below ``v_min``) the
+    pressure demand is a PI on the slip error ``e = slip_target - slip``
+    (select-low: the largest slip of ``wheels``)::
+
+        p_demand = p_i + kp * (v / v_ref) * e,   dp_i/dt = ki * (v / v_ref) * e
+
+    with the integral started at the measured pressure (bumpless) and held
+    within ``[p_atm, p + windup]`` (anti-windup: the demand cannot run away
+    above a pressure the modulator is not reaching). The slip plant's gain
+    from chamber pressure to slip rate falls as 1/v (``dslip/dt = r dT/dp /
+    (J v) dp``), so the gains are scheduled with v to keep the crossover.
+
+    With ``demand`` (a callable ``demand(t)`` [Pa, absolute]) the controller is
+    a pure pressure controller (an EBS wheel-end loop) and reads no wheel.
+
+    Parameters
+    ----------
+    modulator : str
+        The SolenoidModulator (its ``hold`` and ``exhaust`` inputs are set).
+    chamber : str
+        The chamber whose pressure ``<chamber>.p`` is read [Pa].
+    build_rate, exhaust_rate : float
+        Magnitudes of the chamber pressure rate in build and in exhaust at
+        the design point [Pa/s] (> 0).
+    gain : float
+        Pressure-loop gain [1/s] (> 0): requested rate per pressure error.
+    wheels : str or sequence of str, optional
+        Wheel(s) whose ``slip`` is read (the slip loop). Not with ``demand``.
+    demand : callable, optional
+        Pressure demand ``demand(t)`` [Pa, absolute] (the pressure loop alone).
+    vehicle : str
+        Vehicle component (its speed ``v`` is read) [default "vehicle"].
+    period : float
+        Sample period [s] (the ECU loop; default 1 ms).
+    pwm_period : float
+        PWM period [s], a whole number of sample periods (default 10 ms).
+    slip_target, slip_on : float
+        Slip set-point and the slip that starts the slip loop [-];
+        ``0 < slip_target <= slip_on < 1``.
+    kp, ki : float
+        Slip-loop gains at ``v_ref``: [Pa] per unit slip and [Pa/s] per unit slip (>= 0, kp + ki > 0);
+        the defaults are the design of ``docs/tutorials/controller_design.md``.
+    v_ref : float
+        Speed at which ``kp`` and ``ki`` hold [m/s].
+    v_min : float
+        Cut-out speed [m/s]: below it the driver's pressure passes (build).
+    windup : float
+        Anti-windup margin of the slip integral above the measured pressure [Pa].
+    p_atm : float
+        Atmospheric pressure [Pa].
+
+    Attributes
+    ----------
+    cycles : int
+        Exhaust pulses started in the run (as ``ThresholdABS.cycles``).
+    active : bool
+        The slip loop is engaged.
+
+    Examples
+    --------
+    A pressure demand of 400 kPa (absolute) with the chamber at 300 kPa asks
+    for 40 1/s x 100 kPa = 4 MPa/s, half the 8 MPa/s build rate: 5 of the 10
+    samples of the PWM period in build, the other 5 in hold.
+
+    >>> c = PWMSlipABS("mod_fl", "chamber_fl", build_rate=8e6, exhaust_rate=9e6, gain=40.0,
+    ...                demand=lambda t: 400e3)
+    >>> [c.step(k * 1e-3, {"chamber_fl.p": 300e3})["mod_fl.hold"] for k in range(10)]
+    [0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    """
+
+    def __init__(self, modulator: str, chamber: str, build_rate: float, exhaust_rate: float, gain: float,
+                 wheels=None, demand=None, vehicle: str = "vehicle", period: float = 1e-3,
+                 pwm_period: float = 10e-3, slip_target: float = 0.12, slip_on: float = 0.12,
+                 kp: float = 8e5, ki: float = 4e6, v_ref: float = 20.0, v_min: float = 1.5,
+                 windup: float = 30e3, p_atm: float = 101325.0):
+        from netsim.errors import InputError
+
+        who = f"PWMSlipABS {modulator!r}"
+        for k, v in dict(build_rate=build_rate, exhaust_rate=exhaust_rate, gain=gain, period=period,
+                         pwm_period=pwm_period, v_ref=v_ref, p_atm=p_atm).items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"{who}: {k} must be a finite positive number, not {v!r}")
+        for k, v in dict(kp=kp, ki=ki, v_min=v_min, windup=windup).items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InputError(f"{who}: {k} must be a finite number >= 0, not {v!r}")
+        n = pwm_period / period
+        if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
+            raise InputError(f"{who}: pwm_period ({pwm_period} s) must be a whole number of sample periods "
+                             f"({period} s)")
+        if (wheels is None) == (demand is None):
+            raise InputError(f"{who}: give exactly one of wheels= (slip control) or demand= (pressure control)")
+        if demand is not None and not callable(demand):
+            raise InputError(f"{who}: demand must be a callable demand(t) [Pa, absolute]")
+        if wheels is not None:
+            wheels = (wheels,) if isinstance(wheels, str) else tuple(wheels)
+            if not wheels:
+                raise InputError(f"{who}: give at least one wheel")
+            if not 0.0 < slip_target <= slip_on < 1.0:
+                raise InputError(f"{who}: need 0 < slip_target ({slip_target}) <= slip_on ({slip_on}) < 1")
+            if kp + ki <= 0:
+                raise InputError(f"{who}: the slip loop needs kp > 0 or ki > 0")
+        self.modulator, self.chamber, self.vehicle = modulator, chamber, vehicle
+        self.wheels, self.demand = wheels, demand
+        self.build_rate, self.exhaust_rate, self.gain = float(build_rate), float(exhaust_rate), float(gain)
+        self.period, self.pwm_period, self.n_pwm = float(period), float(pwm_period), int(round(n))
+        self.slip_target, self.slip_on, self.kp, self.ki = slip_target, slip_on, kp, ki
+        self.v_ref, self.v_min, self.windup, self.p_atm = v_ref, v_min, windup, p_atm
+        reads = [f"{chamber}.p"]
+        if wheels is not None:
+            reads += [f"{vehicle}.v"] + [f"{w}.slip" for w in wheels]
+        self.reads = tuple(reads)
+        self.sets = (f"{modulator}.hold", f"{modulator}.exhaust")
+        self.reset()
+
+    @property
+    def name(self):
+        return f"PWMSlipABS[{self.modulator}]"
+
+    def reset(self):
+        self.k = 0               # sample index in the PWM period
+        self.pulse = 0           # samples of the period in the pulse's mode
+        self.pulse_mode = "hold"
+        self.active = False      # slip loop engaged
+        self.p_i = self.p_atm    # slip-loop integral (a pressure)
+        self.cycles = 0
+        self.mode = "build"
+        self.p_demand = math.nan
+
+    def _pressure_demand(self, t, values, p):
+        """The pressure demand [Pa] of this PWM period, or None for pass-through (build)."""
+        if self.demand is not None:
+            return float(self.demand(t))
+        v = values[f"{self.vehicle}.v"]
+        slip = max(values[f"{w}.slip"] for w in self.wheels)
+        if v < self.v_min:
+            self.active = False
+            return None
+        if not self.active:
+            if slip <= self.slip_on:
+                return None
+            self.active, self.p_i = True, p          # bumpless: the integral starts at the pressure
+        scale = max(v, self.v_min) / self.v_ref
+        e = self.slip_target - slip
+        self.p_i = min(max(self.p_i + self.ki * scale * e * self.pwm_period, self.p_atm), p + self.windup)
+        return max(self.p_i + self.kp * scale * e, self.p_atm)
+
+    def step(self, t, values):
+        p = values[f"{self.chamber}.p"]
+        if self.k == 0:
+            dem = self._pressure_demand(t, values, p)
+            self.p_demand = math.nan if dem is None else dem
+            if dem is None:
+                self.pulse_mode, self.pulse = "build", self.n_pwm
+            else:
+                r = self.gain * (dem - p)
+                d = r / self.build_rate if r > 0 else r / self.exhaust_rate
+                self.pulse = min(int(round(abs(d) * self.n_pwm)), self.n_pwm)
+                self.pulse_mode = "build" if d > 0 else "exhaust"
+        mode = self.pulse_mode if self.k < self.pulse else "hold"
+        if mode == "exhaust" and self.mode != "exhaust":
+            self.cycles += 1
+        self.mode = mode
+        self.k = (self.k + 1) % self.n_pwm
+        hold, exhaust = MODES[mode]
+        return {f"{self.modulator}.hold": hold, f"{self.modulator}.exhaust": exhaust}
+
+
+def pwm_controllers(net, period: float = 1e-3, rates: dict | None = None, gain: float = 40.0, **params):
+    """A :class:`PWMSlipABS` per wheel end of a bobtail :func:`build` network
+    (``make_abs=`` of :func:`controllers` and :func:`run`).
+
+    ``rates`` maps each end (``"fl"``, ...) or axle (``"front"``, ``"rear"``)
+    to its ``(build_rate, exhaust_rate)`` [Pa/s]; ``params`` are passed to
+    every controller (``pwm_period``, ``slip_target``, ``kp``, ...).
+    """
+    from netsim.errors import InputError
+
+    if net.meta["stopping"]["trailer"]:
+        raise InputError("pwm_controllers: built for the bobtail's four wheel ends (trailer=False)")
+    if not rates:
+        raise InputError("pwm_controllers: give rates={end or axle: (build_rate, exhaust_rate)} [Pa/s]")
+    out = []
+    for end in net.meta["stopping"]["ends"]:
+        axle = "front" if end in FRONT else "rear"
+        r = rates.get(end, rates.get(axle))
+        if r is None:
+            raise InputError(f"pwm_controllers: no rates for {end!r} (nor its axle {axle!r})")
+        out.append(PWMSlipABS(f"mod_{end}", f"chamber_{end}", r[0], r[1], gain, wheels=f"wheel_{end}",
+                              period=period, **params))
+    return out

@@ -309,7 +309,7 @@ class _CvodeStepper:
     def __init__(self, asm, rtol, atol_vec, max_step, max_steps=200000):
         import sksundae
 
-        from .solver import _band_order, _cached, _ColoredJacobian, _cvode_jacfn, _cvode_rhsfn
+        from .solver import _CVODE_DENSE_MAX, _band_order, _cached, _ColoredJacobian, _cvode_jacfn, _cvode_rhsfn
 
         n = asm.n_states
         perm, bw = _cached(asm, "band_order", _band_order) if n else (np.arange(n), 0)
@@ -322,6 +322,10 @@ class _CvodeStepper:
             opts["linsolver"] = "dense"
         elif bw <= max(4, n // 3):
             opts.update(linsolver="band", lband=bw, uband=bw)
+        elif n <= _CVODE_DENSE_MAX:
+            # a wide band on a small network (the reduced bobtail with wheels, 51 states, band 41):
+            # dense LU as in netsim.solver; SUNDIALS' sparse SuperLU_MT costs about 1 ms per factorization
+            opts["linsolver"] = "dense"
         else:
             opts.update(linsolver="sparse", sparsity=asm.jac_sparsity.tocsr()[perm][:, perm])
         box = self.box = {}
