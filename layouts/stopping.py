@@ -476,7 +476,7 @@ def wheel_end(net, end: str, supply_pressure: float) -> netsim.Network:
     we.connect("delivery.port", "mod.supply")
     we.connect("mod.exhaust", "atm.port")
     if f"hose_{end}" in net:
-        hose = net[f"hose_{end}"].params.model_dump()
+        hose = net[f"hose_{end}"].params.model_dump(exclude_unset=True)
         we.add(Line("hose", **hose))
         we.connect("mod.delivery", "hose.a")
         we.connect("hose.b", "chamber.port")
@@ -519,6 +519,11 @@ def mode_plants(we: netsim.Network, pressure: float, settle: float = 1.0) -> dic
     ``rate`` is also the exact one-sided gain from the opening (0 -> 1) to
     dp/dt; the linearization's own entry for it is the mean of the slopes
     on either side of the diaphragm's stop (it warns of a kink), half of it.
+
+    On a wheel end with a hose (the full bobtail's) the chamber's rate at the
+    instant the diaphragm opens is about zero: the air has to cross the hose
+    first. The reduced wheel end has no hose (its fitted modulator areas
+    carry the hose's restriction), so its rates are the design's.
 
     Returns
     -------
