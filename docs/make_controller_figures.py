@@ -84,10 +84,10 @@ def main():
     for label, r in steps.items():
         ax[0].plot(1e3 * (r.time - 0.5), (r["chamber.p"] - P_ATM) / 1e3, label=f"{label} wheel end (PWM)")
     p0 = (np.interp(0.5, steps["reduced"].time, steps["reduced"]["chamber.p"]) - P_ATM) / 1e3
-    ax[0].plot(1e3 * t_lin, p0 + (hi - P_ATM) / 1e3 * 0 + y_lin * ((hi - P_ATM) / 1e3 - p0), "k--",
+    ax[0].plot(1e3 * t_lin, p0 + y_lin * ((hi - P_ATM) / 1e3 - p0), "k--",
                label="linear design (K = %.1f 1/s, PM 60 deg)" % K)
     ax[0].axhline((hi - P_ATM) / 1e3, color="0.6", lw=0.8)
-    ax[0].set(xlim=(-50, 300), xlabel="time after the demand step [ms]", ylabel="chamber_fl pressure [kPa g]",
+    ax[0].set(xlim=(-50, 300), ylim=(280, 420), xlabel="time after the demand step [ms]", ylabel="chamber_fl pressure [kPa g]",
               title="PWM pressure loop: demand 300 -> 400 kPa g")
     ax[0].legend(fontsize=8)
     styles = {("reduced", "threshold"): ("C0", ":"), ("full", "threshold"): ("C1", ":"),
@@ -98,7 +98,8 @@ def main():
         ax[1].plot(r.time, r["wheel_fl.slip"], color=col, ls=ls, lw=1, label=f"{key[0]}, {key[1]}")
         ax[2].plot(r.time, (r["chamber_fl.p"] - P_ATM) / 1e3, color=col, ls=ls, lw=1, label=f"{key[0]}, {key[1]}")
     ax[1].axhline(0.12, color="0.6", lw=0.8)
-    ax[1].set(ylim=(0, 0.8), ylabel="wheel_fl slip [-]", title="snow, 40 km/h, full brake at 0.1 s")
+    ax[1].set(ylim=(0, 0.8), ylabel="wheel_fl slip [-]",
+              title="snow, 40 km/h, full brake at 0.1 s (ABS hands back to the driver below 1.5 m/s)")
     ax[2].set(xlabel="time [s]", ylabel="chamber_fl pressure [kPa g]")
     ax[1].legend(fontsize=8, ncol=2)
     fig.tight_layout()
