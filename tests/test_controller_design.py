@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+import netsim
 from layouts import stopping
 from netsim.errors import InputError
 from netsim.gas import GAMMA, R_AIR
@@ -62,8 +63,12 @@ def test_mode_rates_match_closed_form_choked_filling_and_blowdown(we):
 
 
 def test_mode_plants_checks_the_pressure(we):
-    with pytest.raises(Exception, match="between atmospheric and the delivery"):
+    with pytest.raises(netsim.ParameterError, match="between atmospheric and the delivery"):
         stopping.mode_plants(we, SUPPLY + 1e3)
+    with pytest.raises(netsim.ParameterError, match="no mod_xx"):
+        stopping.wheel_end(stopping.build(rig=True), "xx", SUPPLY)
+    with pytest.raises(netsim.ParameterError, match="above atmospheric"):
+        stopping.wheel_end(stopping.build(rig=True), "fl", 90e3)
 
 
 def _loop(K, lag, Td):
