@@ -92,6 +92,7 @@ from . import _compiled_mech as _cm
 from . import _compiled_misc as _cx
 from . import _compiled_valves as _cv
 from ._fast import _pressure_rate, _temperature  # noqa: F401  (the volumes' gas balance)
+from ._fast import mass_pressure_scalar
 from ._fast import _seat_flow as _orifice_flow  # netsim.gas.orifice_flow for one orifice: (mdot, H)
 from ._fast import chamber_acceleration_scalar
 from ._spec import MODES as _MODES  # noqa: F401
@@ -131,14 +132,19 @@ def reservoir_node(X, U, Q, P, T):
     for i in range(P.shape[1]):
         mode = Q[3, i]
         m = X[1, i] if mode == 2.0 else 0.0
-        P[0, i] = X[0, i]
-        T[0, i] = _temperature(mode, X[0, i], m, Q[0, i], Q[1, i], Q[2, i])
+        # isentropic: the state is the mass (Reservoir._p)
+        p = mass_pressure_scalar(1.0, X[0, i], Q[0, i], Q[1, i], Q[2, i]) if mode == 1.0 else X[0, i]
+        P[0, i] = p
+        T[0, i] = _temperature(mode, p, m, Q[0, i], Q[1, i], Q[2, i])
 
 
 @numba.njit(**_JIT)
 def reservoir_derivatives(X, U, Q, P, T, M, H, D):
     for i in range(X.shape[1]):
         mode = Q[3, i]
+        if mode == 1.0:  # isentropic: dm/dt
+            D[0, i] = M[0, i]
+            continue
         h = H[0, i]
         if mode == 2.0:  # wall heat h A_w (T_w - T) (Reservoir.derivatives)
             h = h + Q[4, i] * (Q[5, i] - T[0, i])
@@ -190,8 +196,10 @@ def chamber_node(X, U, Q, P, T):
         k = 1 if mode == 2.0 else 0
         m = X[1, i] if mode == 2.0 else 0.0
         V = Q[1, i] + Q[0, i] * X[1 + k, i]
-        P[0, i] = X[0, i]
-        T[0, i] = _temperature(mode, X[0, i], m, V, Q[15, i], Q[16, i])
+        # isentropic and isothermal: the state is the mass (BrakeChamber._p)
+        p = X[0, i] if k else mass_pressure_scalar(mode, X[0, i], V, Q[15, i], Q[16, i])
+        P[0, i] = p
+        T[0, i] = _temperature(mode, p, m, V, Q[15, i], Q[16, i])
 
 
 @numba.njit(**_JIT)
@@ -199,15 +207,16 @@ def chamber_derivatives(X, U, Q, P, T, M, H, D):
     for i in range(X.shape[1]):
         mode = Q[17, i]
         k = 1 if mode == 2.0 else 0
-        p, pos, vel = X[0, i], X[1 + k, i], X[2 + k, i]
+        p, pos, vel = P[0, i], X[1 + k, i], X[2 + k, i]
         area = Q[0, i]
-        V = Q[1, i] + area * pos
-        h = H[0, i]
-        if k:  # wall heat h (A_w0 + A_w1 x) (T_w - T) (BrakeChamber._wall_heat)
-            h = h + (Q[18, i] + Q[19, i] * pos) * (Q[20, i] - T[0, i])
-        D[0, i] = _pressure_rate(mode, p, T[0, i], V, area * vel, M[0, i], h)
         if k:
+            V = Q[1, i] + area * pos
+            # wall heat h (A_w0 + A_w1 x) (T_w - T) (BrakeChamber._wall_heat)
+            h = H[0, i] + (Q[18, i] + Q[19, i] * pos) * (Q[20, i] - T[0, i])
+            D[0, i] = _pressure_rate(mode, p, T[0, i], V, area * vel, M[0, i], h)
             D[1, i] = M[0, i]
+        else:  # the mass is the state
+            D[0, i] = M[0, i]
         D[1 + k, i] = vel
         # area, p_atm, f0, ks, k_load, xc, stroke, k_stop, c_stop, viscous, mass, coulomb, v_s, tau_s
         D[2 + k, i] = chamber_acceleration_scalar(
@@ -217,15 +226,17 @@ def chamber_derivatives(X, U, Q, P, T, M, H, D):
 
 @numba.njit(cache=True, error_model="numpy")
 def chamber_output(out_id, X, U, Q, P, T, i):
-    """BrakeChamber.outputs' force (out_id 0)."""
+    """BrakeChamber.outputs' force (out_id 0) and pressure (out_id 1)."""
     if out_id == 0:
         k = 1 if Q[17, i] == 2.0 else 0
-        return Q[0, i] * (X[0, i] - Q[14, i]) - Q[4, i] * X[1 + k, i] - Q[5, i]
+        return Q[0, i] * (P[0, i] - Q[14, i]) - Q[4, i] * X[1 + k, i] - Q[5, i]
+    if out_id == 1:
+        return P[0, i]
     return math.nan
 
 
 # outputs the compiled kernels evaluate as link sources (netsim.links), by kind: name -> output id
-CHAMBER_OUTPUTS = {"force": 0}
+CHAMBER_OUTPUTS = {"force": 0, "p": 1}
 OUTPUTS = {CHAMBER: CHAMBER_OUTPUTS, _cm.WHEEL: _cm.WHEEL_OUTPUTS, _cm.VEHICLE: _cm.VEHICLE_OUTPUTS}
 
 JOBSON_ORIFICE = 34

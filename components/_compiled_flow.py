@@ -40,7 +40,7 @@ from . import _compiled_misc
 from ._spec import module
 from ._spec import same_kernels as _same_kernels
 from ._fast import (_clip, _seat_flow, _smooth_opening, cavity_temperature_scalar, line_end_enthalpy,
-                    line_rates1, solenoid_targets_scalar)
+                    line_rates1, mass_pressure_scalar, solenoid_targets_scalar)
 
 LINE, CHECK_VALVE, QUICK_RELEASE, SOLENOID_MODULATOR = 6, 7, 8, 9
 FIRST_KIND = 6
@@ -49,8 +49,8 @@ FIRST_KIND = 6
 # Q rows of a lumped line: scalars (options as floats), then the per-node and
 # per-face arrays, N rows of node volumes, nf rows of A/l and of the laminar
 # resistances of the state faces f0 .. f1-1 (nf = f1 - f0). States: N node
-# pressures, N node masses (adiabatic only), nf face flows, 2 nf unsteady-
-# friction states (unsteady_friction only).
+# pressures (isentropic: N node masses instead), N node masses (adiabatic
+# only), nf face flows, 2 nf unsteady-friction states (unsteady_friction only).
 (_LN, _LF0, _LF1, _LMODE, _LDAMPED, _LTURB, _LFLOW_A, _LFLOW_B, _LP0, _LT0, _LTAU_D, _LRE,
  _LP_FLOOR, _LBLASIUS, _LAREA, _LKIN, _LUPW, _LUNST, _LMUR2) = range(19)
 _LV = 19  # first row of V
@@ -63,10 +63,18 @@ def _line_ns(Q, i, N):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _line_p(X, Q, i, k):
+    """Pressure of node k: its state, or (isentropic) from its mass (Line._compute_nodes)."""
+    if Q[_LMODE, i] == 1.0:
+        return mass_pressure_scalar(1.0, X[k, i], Q[_LV + k, i], Q[_LP0, i], Q[_LT0, i])
+    return X[k, i]
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _line_T(X, Q, i, N, k):
     """Temperature of node k (components._fast.cavity_temperature_scalar, as the numpy kernel)."""
     m = X[N + k, i] if Q[_LMODE, i] == 2.0 else 0.0
-    return cavity_temperature_scalar(Q[_LMODE, i], X[k, i], m, Q[_LV + k, i], Q[_LP0, i], Q[_LT0, i])
+    return cavity_temperature_scalar(Q[_LMODE, i], _line_p(X, Q, i, k), m, Q[_LV + k, i], Q[_LP0, i], Q[_LT0, i])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -75,11 +83,11 @@ def _line_node(X, Q, P, T):
         N = int(Q[_LN, i])
         j = 0
         if Q[_LFLOW_A, i] == 0.0:
-            P[j, i] = X[0, i]
+            P[j, i] = _line_p(X, Q, i, 0)
             T[j, i] = _line_T(X, Q, i, N, 0)
             j += 1
         if Q[_LFLOW_B, i] == 0.0:
-            P[j, i] = X[N - 1, i]
+            P[j, i] = _line_p(X, Q, i, N - 1)
             T[j, i] = _line_T(X, Q, i, N, N - 1)
 
 
@@ -96,13 +104,13 @@ def _line_flows(X, Q, T, M, H):
             ma = X[ns, i]
             Tc = _line_T(X, Q, i, N, 0)
             M[j, i] = ma
-            H[j, i] = line_end_enthalpy(ma, T[0, i], X[0, i], Tc, Q[_LAREA, i], Q[_LP_FLOOR, i])
+            H[j, i] = line_end_enthalpy(ma, T[0, i], _line_p(X, Q, i, 0), Tc, Q[_LAREA, i], Q[_LP_FLOOR, i])
             j += 1
         if Q[_LFLOW_B, i] != 0.0:
             mb = X[ns + nf - 1, i]
             Tc = _line_T(X, Q, i, N, N - 1)
             M[j, i] = -mb
-            H[j, i] = line_end_enthalpy(-mb, T[1, i], X[N - 1, i], Tc, Q[_LAREA, i], Q[_LP_FLOOR, i])
+            H[j, i] = line_end_enthalpy(-mb, T[1, i], _line_p(X, Q, i, N - 1), Tc, Q[_LAREA, i], Q[_LP_FLOOR, i])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -113,6 +121,7 @@ def _line_derivatives(X, Q, P, T, M, H, D):
     N = int(Q[_LN, 0])  # one ladder size per group (the states are part of the kernel key)
     F = np.empty(N + 1)
     zero = np.zeros(N)
+    pn = np.empty(N)
     work = np.empty(5 * (N + 1))
     for i in range(n):
         f0, f1 = int(Q[_LF0, i]), int(Q[_LF1, i])
@@ -128,9 +137,14 @@ def _line_derivatives(X, Q, P, T, M, H, D):
         if Q[_LFLOW_B, i] == 0.0:
             F[N] = -M[1, i]  # volume end b: face N carries the outflow
             Hb = H[1, i]
-        mn = X[N:2 * N, i] if ns == 2 * N else zero
+        if Q[_LMODE, i] == 1.0:  # isentropic: the node masses are the states
+            mn = X[:N, i]
+        else:
+            mn = X[N:2 * N, i] if ns == 2 * N else zero
+        for k in range(N):
+            pn[k] = _line_p(X, Q, i, k)
         z = X[ns + nf: ns + 3 * nf, i] if Q[_LUNST, i] != 0.0 else zero[:0]
-        line_rates1(X[:N, i], mn, F, z, P[0, i], P[1, i], T[0, i], T[1, i], Ha, Hb, Q[_LMODE, i],
+        line_rates1(pn, mn, F, z, P[0, i], P[1, i], T[0, i], T[1, i], Ha, Hb, Q[_LMODE, i],
                     Q[_LV: _LV + N, i], Q[_LTAU_D, i], Q[_LV + N: _LV + N + nf, i],
                     Q[_LV + N + nf: _LV + N + 2 * nf, i], Q[_LRE, i], Q[_LAREA, i], Q[_LKIN, i], Q[_LUPW, i],
                     f0, f1, Q[_LFLOW_A, i] != 0.0, Q[_LFLOW_B, i] != 0.0, Q[_LDAMPED, i] != 0.0,

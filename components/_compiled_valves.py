@@ -40,7 +40,7 @@ from netsim.kernels import Kernel
 from ._fast import _pressure_rate
 from ._spec import module, q_rows, same_kernels
 from ._fast import (FOOT_VALVE_PARAMS, _clip, _karnopp, _seat, _seat_flow, _stop, cavity_temperature_scalar,
-                    foot_valve_flows_scalar, poppet_contact_scalar, solenoid_targets_scalar)
+                    foot_valve_flows_scalar, mass_pressure_scalar, poppet_contact_scalar, solenoid_targets_scalar)
 
 RELAY_VALVE, FOOT_VALVE, TRAILER_RELAY_MODULATOR = 10, 11, 12
 FIRST_KIND = 10
@@ -92,8 +92,8 @@ def _relay_seat_flows(pos, pd, Td, Q, P, T, i):
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _relay_flows(X, Q, P, T, i, k):
     """The relay valve's seat flows; ``k`` the offset of x, v behind the cavity
-    masses (2 adiabatic, else 0)."""
-    return _relay_seat_flows(X[2 + k, i], X[1, i], T[2, i], Q, P, T, i)
+    masses (2 adiabatic, else 0); the delivery cavity's state is its port's node (P[2])."""
+    return _relay_seat_flows(X[2 + k, i], P[2, i], T[2, i], Q, P, T, i)
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -107,8 +107,27 @@ def _relay_acceleration(pos, vel, p_dome, p_d, Q, i):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _mass_state(mode, sign):
+    """The cavity's state is its mass (netsim.gas.mass_is_state; RelayValve.mass_state):
+    isentropic, or isothermal and swept by the piston (``sign`` != 0)."""
+    return mode == 1.0 or (mode == 0.0 and sign != 0.0)
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _cavity_p(mode, sign, xc, V, p0, T0):
+    """Pressure of a cavity of volume ``V`` from its state ``xc``: the state
+    itself, or the pressure of the mass ``xc`` (components._piston.cavity_pressure)."""
+    if _mass_state(mode, sign):
+        return mass_pressure_scalar(mode, xc, V, p0, T0)
+    return xc
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _cavity_rate(mode, p, Tc, V0, sign, area, pos, vel, mdot, h):
-    """dP/dt of a cavity of volume ``V0 + sign A_p x`` (RelayValve._write_cavities)."""
+    """Rate of a cavity of volume ``V0 + sign A_p x`` (RelayValve._write_cavities):
+    dm/dt = mdot when the mass is the state, else dP/dt."""
+    if _mass_state(mode, sign):
+        return mdot
     return _pressure_rate(mode, p, Tc, V0 + sign * area * pos, sign * area * vel, mdot, h)
 
 
@@ -116,11 +135,12 @@ def _cavity_rate(mode, p, Tc, V0, sign, area, pos, vel, mdot, h):
 # TrailerRelayModulator states: p_control, p_dome, p_delivery, [m_control, m_dome, m_delivery,]
 # s_hold, s_vent, x, v (k = 3 adiabatic, else 0); ports as RelayValve's; inputs hold, exhaust
 @numba.njit(cache=True, error_model="numpy", inline="always")
-def _trm_dome_temperature(mode, X, Q, i, k):
-    """Dome gas temperature [K] (V = dome_volume + A_p x)."""
+def _trm_dome(mode, X, Q, i, k):
+    """Dome pressure [Pa] and gas temperature [K] (V = dome_volume + A_p x)."""
     m = X[4, i] if k else 0.0
     V = Q[_TRM_DOME, i] + 1.0 * Q[0, i] * X[5 + k, i]
-    return cavity_temperature_scalar(mode, X[1, i], m, V, Q[3, i], Q[4, i])
+    p = _cavity_p(mode, 1.0, X[1, i], V, Q[3, i], Q[4, i])
+    return p, cavity_temperature_scalar(mode, p, m, V, Q[3, i], Q[4, i])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -128,13 +148,14 @@ def _trm_flows(mode, X, Q, P, T, i, k):
     """Relay seat flows (inlet, exhaust) and dome flows (hold: control -> dome,
     vent: dome -> exhaust), and the dome temperature
     (TrailerRelayModulator._all_flows)."""
-    m_in, h_in, m_ex, h_ex = _relay_seat_flows(X[5 + k, i], X[2, i], T[2, i], Q, P, T, i)
-    Tdome = _trm_dome_temperature(mode, X, Q, i, k)
+    # the control and delivery cavities' pressures are their ports' nodes (P[0], P[2])
+    m_in, h_in, m_ex, h_ex = _relay_seat_flows(X[5 + k, i], P[2, i], T[2, i], Q, P, T, i)
+    pdome, Tdome = _trm_dome(mode, X, Q, i, k)
     a_h = Q[19, i] * Q[_TRM_DOME + 1, i] * _clip(X[3 + k, i], 0.0, 1.0)
     a_v = Q[19, i] * Q[_TRM_DOME + 2, i] * _clip(X[4 + k, i], 0.0, 1.0)
-    m_h, h_h = _seat_flow(X[0, i], T[0, i], X[1, i], Tdome, a_h, Q[24, i])
-    m_v, h_v = _seat_flow(X[1, i], Tdome, P[3, i], T[3, i], a_v, Q[24, i])
-    return m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome
+    m_h, h_h = _seat_flow(P[0, i], T[0, i], pdome, Tdome, a_h, Q[24, i])
+    m_v, h_v = _seat_flow(pdome, Tdome, P[3, i], T[3, i], a_v, Q[24, i])
+    return m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome, pdome
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -143,20 +164,20 @@ def _trm_derivatives(X, U, Q, P, T, M, H, D, i):
     k = 3 if mode == 2.0 else 0
     pos, vel = X[5 + k, i], X[6 + k, i]
     area = Q[0, i]
-    m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome = _trm_flows(mode, X, Q, P, T, i, k)
+    m_in, h_in, m_ex, h_ex, m_h, h_h, m_v, h_v, Tdome, pdome = _trm_flows(mode, X, Q, P, T, i, k)
     mdot_c, h_c = M[0, i] - m_h, H[0, i] - h_h
     mdot_o, h_o = m_h - m_v, h_h - h_v
     mdot_d, h_d = M[2, i] + m_in - m_ex, H[2, i] + h_in - h_ex
-    D[0, i] = _cavity_rate(mode, X[0, i], T[0, i], Q[1, i], 0.0, area, pos, vel, mdot_c, h_c)
-    D[1, i] = _cavity_rate(mode, X[1, i], Tdome, Q[_TRM_DOME, i], 1.0, area, pos, vel, mdot_o, h_o)
-    D[2, i] = _cavity_rate(mode, X[2, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
+    D[0, i] = _cavity_rate(mode, P[0, i], T[0, i], Q[1, i], 0.0, area, pos, vel, mdot_c, h_c)
+    D[1, i] = _cavity_rate(mode, pdome, Tdome, Q[_TRM_DOME, i], 1.0, area, pos, vel, mdot_o, h_o)
+    D[2, i] = _cavity_rate(mode, P[2, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
     if k:
         D[3, i], D[4, i], D[5, i] = mdot_c, mdot_o, mdot_d
     t_hold, t_vent = solenoid_targets_scalar(U[0, i], U[1, i], Q[_TRM_ALONE, i])
     D[3 + k, i] = (t_hold - X[3 + k, i]) / Q[_TRM_DOME + 3, i]
     D[4 + k, i] = (t_vent - X[4 + k, i]) / Q[_TRM_DOME + 3, i]
     D[5 + k, i] = vel
-    D[6 + k, i] = _relay_acceleration(pos, vel, X[1, i], X[2, i], Q, i)
+    D[6 + k, i] = _relay_acceleration(pos, vel, pdome, P[2, i], Q, i)
 
 
 # ----------------------------------------------------------------- kernels by kind
@@ -174,16 +195,19 @@ def node(kind, X, U, Q, P, T):
             pos = X[2 + k, i]
             area = Q[0, i]
             for c in range(2):  # control: V0 + A x, delivery: V0 - A x
-                V = Q[1 + c, i] + (1.0 - 2.0 * c) * area * pos
+                sign = 1.0 - 2.0 * c
+                V = Q[1 + c, i] + sign * area * pos
                 m = X[2 + c, i] if k else 0.0
-                P[c, i] = X[c, i]
-                T[c, i] = cavity_temperature_scalar(mode, X[c, i], m, V, Q[3, i], Q[4, i])
+                p = _cavity_p(mode, sign, X[c, i], V, Q[3, i], Q[4, i])
+                P[c, i] = p
+                T[c, i] = cavity_temperature_scalar(mode, p, m, V, Q[3, i], Q[4, i])
         elif kind == FOOT_VALVE:
             mode = Q[_FV_MODE, i]
-            for c in range(2):
+            for c in range(2):  # fixed volumes: the mass is the state if isentropic
                 m = X[2 + c, i] if mode == 2.0 else 0.0
-                P[c, i] = X[c, i]
-                T[c, i] = cavity_temperature_scalar(mode, X[c, i], m, Q[_FV_V1 + c, i], Q[_FV_V1 + 2, i],
+                p = _cavity_p(mode, 0.0, X[c, i], Q[_FV_V1 + c, i], Q[_FV_V1 + 2, i], Q[_FV_V1 + 3, i])
+                P[c, i] = p
+                T[c, i] = cavity_temperature_scalar(mode, p, m, Q[_FV_V1 + c, i], Q[_FV_V1 + 2, i],
                                                     Q[_FV_V1 + 3, i])
         elif kind == TRAILER_RELAY_MODULATOR:
             # volume ports control (the control inlet cavity, V = control_volume + 0 A x) and delivery
@@ -193,15 +217,18 @@ def node(kind, X, U, Q, P, T):
             area = Q[0, i]
             for c in range(2):
                 s = 2 * c  # states 0 (control), 2 (delivery)
-                V = Q[1 + c, i] + -1.0 * c * area * pos
+                sign = -1.0 * c
+                V = Q[1 + c, i] + sign * area * pos
                 m = X[3 + s, i] if k else 0.0
-                P[c, i] = X[s, i]
-                T[c, i] = cavity_temperature_scalar(mode, X[s, i], m, V, Q[3, i], Q[4, i])
+                p = _cavity_p(mode, sign, X[s, i], V, Q[3, i], Q[4, i])
+                P[c, i] = p
+                T[c, i] = cavity_temperature_scalar(mode, p, m, V, Q[3, i], Q[4, i])
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
 def _foot_flows(X, U, Q, P, T, i):
-    return foot_valve_flows_scalar(X[0, i], X[1, i], U[0, i], P[0, i], T[0, i], P[2, i], T[2, i], P[1, i], T[1, i],
+    # the cavity pressures are the delivery ports' nodes (P[1], P[3])
+    return foot_valve_flows_scalar(P[1, i], P[3, i], U[0, i], P[0, i], T[0, i], P[2, i], T[2, i], P[1, i], T[1, i],
                                    P[3, i], T[3, i], P[4, i], T[4, i], Q, i)
 
 
@@ -220,7 +247,7 @@ def flows(kind, X, U, Q, P, T, M, H):
             H[0, i], H[1, i], H[2, i] = h_in1, h_in2, -(h_ex1 + h_ex2)
         elif kind == TRAILER_RELAY_MODULATOR:
             mode = Q[_TRM_MODE, i]
-            m_in, h_in, m_ex, h_ex, _, _, m_v, h_v, _ = _trm_flows(mode, X, Q, P, T, i, 3 if mode == 2.0 else 0)
+            m_in, h_in, m_ex, h_ex, _, _, m_v, h_v, _, _ = _trm_flows(mode, X, Q, P, T, i, 3 if mode == 2.0 else 0)
             M[0, i], M[1, i] = m_in, -(m_ex + m_v)
             H[0, i], H[1, i] = h_in, -(h_ex + h_v)
 
@@ -238,20 +265,24 @@ def derivatives(kind, X, U, Q, P, T, M, H, D):
             # inlet (supply port inflow) and the exhaust (exhaust port inflow, negative)
             mdot_d = M[2, i] + M[1, i] + M[3, i]
             h_d = H[2, i] + H[1, i] + H[3, i]
-            D[0, i] = _cavity_rate(mode, X[0, i], T[0, i], Q[1, i], 1.0, area, pos, vel, M[0, i], H[0, i])
-            D[1, i] = _cavity_rate(mode, X[1, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
+            D[0, i] = _cavity_rate(mode, P[0, i], T[0, i], Q[1, i], 1.0, area, pos, vel, M[0, i], H[0, i])
+            D[1, i] = _cavity_rate(mode, P[2, i], T[2, i], Q[2, i], -1.0, area, pos, vel, mdot_d, h_d)
             if k:
                 D[2, i] = M[0, i]
                 D[3, i] = mdot_d
             D[2 + k, i] = vel
-            D[3 + k, i] = _relay_acceleration(pos, vel, X[0, i], X[1, i], Q, i)
+            D[3 + k, i] = _relay_acceleration(pos, vel, P[0, i], P[2, i], Q, i)
         elif kind == FOOT_VALVE:
             mode = Q[_FV_MODE, i]
             m_in1, h_in1, m_ex1, h_ex1, m_in2, h_in2, m_ex2, h_ex2 = _foot_flows(X, U, Q, P, T, i)
             m1 = M[1, i] + m_in1 - m_ex1
             m2 = M[3, i] + m_in2 - m_ex2
-            D[0, i] = _pressure_rate(mode, X[0, i], T[1, i], Q[_FV_V1, i], 0.0, m1, H[1, i] + h_in1 - h_ex1)
-            D[1, i] = _pressure_rate(mode, X[1, i], T[3, i], Q[_FV_V1 + 1, i], 0.0, m2, H[3, i] + h_in2 - h_ex2)
+            if mode == 1.0:  # isentropic: the masses are the states
+                D[0, i] = m1
+                D[1, i] = m2
+                continue
+            D[0, i] = _pressure_rate(mode, P[1, i], T[1, i], Q[_FV_V1, i], 0.0, m1, H[1, i] + h_in1 - h_ex1)
+            D[1, i] = _pressure_rate(mode, P[3, i], T[3, i], Q[_FV_V1 + 1, i], 0.0, m2, H[3, i] + h_in2 - h_ex2)
             if mode == 2.0:
                 D[2, i] = m1
                 D[3, i] = m2

@@ -19,9 +19,10 @@ from typing import Literal
 import numpy as np
 
 from netsim import StateSpec
-from netsim.gas import R_AIR, isentropic_temperature, orifice_flow, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, mass_is_state, orifice_flow, volume_pressure_rate
 
 from . import _fast
+from ._spec import MODES
 
 __all__ = [
     "Thermal",
@@ -34,6 +35,7 @@ __all__ = [
     "seat_area_reference",
     "poppet_contact",
     "cavity_state_specs",
+    "cavity_pressure",
     "cavity_temperature",
     "cavity_rates",
     "first_order_lag",
@@ -251,20 +253,52 @@ def first_order_lag(state, target, tau):
 def cavity_state_specs(cavities, thermal: str) -> tuple[StateSpec, ...]:
     """State declarations of a set of gas cavities.
 
+    One state per cavity, in the order given: its pressure ``p_<name>`` [Pa],
+    or its mass ``m_<name>`` [kg] when the mass is the state
+    (:func:`netsim.gas.mass_is_state`: an isentropic cavity, an isothermal one
+    swept by a piston), then, adiabatic, the masses ``m_<name>`` of all.
+
     Parameters
     ----------
-    cavities : sequence of (name, volume, doc)
-        Cavity suffix (states ``p_<name>`` and, adiabatic, ``m_<name>``),
-        a nominal volume [m^3] for the mass scale, and a doc string.
+    cavities : sequence of (name, volume, doc) or (name, volume, doc, variable)
+        Cavity suffix, a nominal volume [m^3] for the mass scale, a doc
+        string and whether a piston changes the volume (default False).
     thermal : str
         Thermal model: ``isothermal``, ``isentropic`` or ``adiabatic``.
     """
-    specs = tuple(StateSpec(f"p_{n}", "Pa", f"absolute pressure of the {doc}", scale=1e5)
-                  for n, _, doc in cavities)
+    specs = ()
+    for n, V, doc, *var in cavities:
+        if mass_is_state(thermal, bool(var and var[0])):
+            specs += (StateSpec(f"m_{n}", "kg", f"mass of air in the {doc}", scale=1e5 * V / (R_AIR * 293.15)),)
+        else:
+            specs += (StateSpec(f"p_{n}", "Pa", f"absolute pressure of the {doc}", scale=1e5),)
     if thermal == "adiabatic":
         specs += tuple(StateSpec(f"m_{n}", "kg", f"mass of air in the {doc}",
-                                 scale=1e5 * V / (R_AIR * 293.15)) for n, V, doc in cavities)
+                                 scale=1e5 * V / (R_AIR * 293.15)) for n, V, doc, *_ in cavities)
     return specs
+
+
+def cavity_pressure(mode, m, V, p0, T0):
+    """Pressure [Pa] of a cavity whose state is its mass ``m`` [kg]
+    (:func:`netsim.gas.pressure_of_mass`: isentropic ``p0 (m / (V rho0))^gamma``,
+    ``rho0 = p0 / (R T0)``; isothermal ``m R T0 / V``), by the compiled kernels'
+    own scalar function (:func:`components._fast.mass_pressure_scalar`), so
+    the numpy and compiled kernels agree to the bit.
+
+    Parameters
+    ----------
+    mode : str
+        ``"isentropic"`` or ``"isothermal"``.
+    m : array
+        Mass [kg].
+    V : array
+        Volume [m^3].
+    p0, T0 : array
+        Reference pressure [Pa] and temperature [K].
+    """
+    if mode not in ("isentropic", "isothermal"):
+        raise ValueError(f"cavity_pressure: the {mode!r} model carries the pressure as a state")
+    return _fast.mass_pressure(MODES[mode], m, V, p0, T0)
 
 
 _P_FLOOR = 1.0
@@ -302,7 +336,7 @@ def cavity_temperature(mode, p, m, V, p0, T0):
     return np.clip(p * V / (np.maximum(m, 1e-300) * R_AIR), _T_FLOOR, _T_CEIL)
 
 
-def cavity_rates(mode, p, T, V, dVdt, mdot, H):
+def cavity_rates(mode, p, T, V, dVdt, mdot, H, mass_state=False):
     """dP/dt [Pa/s] and dm/dt [kg/s] of a cavity (physics.md section 4).
 
     Parameters
@@ -313,7 +347,12 @@ def cavity_rates(mode, p, T, V, dVdt, mdot, H):
         Pressure [Pa], temperature [K], volume [m^3], its rate [m^3/s].
     mdot, H : array
         Net mass inflow [kg/s] and net enthalpy inflow [W].
+    mass_state : bool
+        The cavity's state is its mass (:func:`netsim.gas.mass_is_state`):
+        dP/dt is not needed and returned as None (dm/dt = mdot).
     """
+    if mass_state:
+        return None, mdot
     return volume_pressure_rate(mode, p, T, V, dVdt, mdot, H), mdot
 
 

@@ -8,11 +8,11 @@ import numpy as np
 from scipy.optimize import brentq
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import R_AIR, isentropic_temperature, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, mass_of_pressure, volume_pressure_rate
 from netsim.units import INCH, PSI
 
 from ._fast import chamber_acceleration
-from ._piston import karnopp_friction_reference, stop_force_reference
+from ._piston import cavity_pressure, karnopp_friction_reference, per_evaluation, stop_force_reference
 from ._wall_heat import WallHeat, heat_transfer_param, wall_temperature_param
 
 Thermal = Literal["isothermal", "isentropic", "adiabatic"]
@@ -88,6 +88,13 @@ class BrakeChamber(WallHeat, Component):
     by default ``thermal="adiabatic"`` (states ``p`` and ``m``, the energy
     balance ``dU/dt = H + Q_w - p dV/dt``; ``"isentropic"`` is the seed's
     model, for reproducing the paper, not energy-conserving on fills).
+    With ``"isentropic"`` and ``"isothermal"`` the state is the mass ``m``
+    (``dm/dt = mdot``), not the pressure, and
+    ``P = P_0 (m / (V rho_0))^gamma`` (``rho_0 = P_0 / (R T_0)``) or
+    ``P = m R T_0 / V(x)``: the same model as the seed's
+    ``dP/dt = k (R T mdot - P dV/dt) / V`` (k = gamma, 1) in exact arithmetic,
+    but with a mass linear in the states, so a closed network keeps its total
+    mass to round-off (physics.md sec. 4); ``p`` is then an output variable.
 
     Wall heat ``Q_w = h A_w (T_w - T)`` (``heat_transfer`` h, default 0;
     10-50 W/(m^2 K) for pneumatic chambers, physics.md sec. 12), so that
@@ -107,8 +114,9 @@ class BrakeChamber(WallHeat, Component):
         See :class:`BrakeChamberParams`; use :meth:`type20`, :meth:`type24`,
         :meth:`type30` for documented default data.
 
-    Port ``port`` (volume). States ``p`` (and ``m`` if adiabatic), ``x``, ``v``.
-    Variables ``T`` [K], ``m`` [kg], ``V`` [m^3], ``net_force`` [N] the net
+    Port ``port`` (volume). States ``p`` and ``m`` (adiabatic) or ``m``
+    (isentropic, isothermal), ``x``, ``v``.
+    Variables ``p`` [Pa] (where it is not a state), ``T`` [K], ``m`` [kg], ``V`` [m^3], ``net_force`` [N] the net
     force of gas and return spring on the piston ``F_A = A_p (P - P_atm) - K_s x
     - F_0`` (negative at rest: the spring holds the piston on its stop),
     ``push_rod_force`` [N] the force the push rod delivers, ``max(F_A, 0)``,
@@ -122,6 +130,7 @@ class BrakeChamber(WallHeat, Component):
     tags = frozenset({"brake_chamber"})
     ports = (PortSpec("port", "volume", "the chamber's air inlet"),)
     variables = (
+        VariableSpec("p", "Pa", "absolute pressure"),
         VariableSpec("T", "K", "gas temperature"),
         VariableSpec("m", "kg", "mass of air"),
         VariableSpec("V", "m^3", "gas volume V_d + A_p x"),
@@ -168,10 +177,10 @@ class BrakeChamber(WallHeat, Component):
     # ------------------------------------------------------------- states
     def state_specs(self):
         p = self.params
-        s = (StateSpec("p", "Pa", "absolute pressure", scale=1e5),)
-        if p.thermal == "adiabatic":
-            v_full = p.dead_volume + p.area * p.stroke
-            s += (StateSpec("m", "kg", "mass of air", scale=1e5 * v_full / (R_AIR * 293.15)),)
+        v_full = p.dead_volume + p.area * p.stroke
+        m = StateSpec("m", "kg", "mass of air", scale=1e5 * v_full / (R_AIR * 293.15))
+        # isentropic and isothermal: the mass is the state (netsim.gas.mass_is_state: V changes with x)
+        s = (StateSpec("p", "Pa", "absolute pressure", scale=1e5), m) if p.thermal == "adiabatic" else (m,)
         return s + (
             StateSpec("x", "m", "push-rod stroke", scale=1e-2),
             StateSpec("v", "m/s", "push-rod velocity", scale=1e-1),
@@ -206,6 +215,16 @@ class BrakeChamber(WallHeat, Component):
         V = p.dead_volume + p.area * x
         return {"p": p.pressure, "m": p.pressure * V / (R_AIR * p.temperature), "x": x, "v": 0.0}
 
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m", mass)`` giving the isentropic or isothermal chamber the
+        absolute pressure ``pressure`` [Pa] at the stroke ``states["x"]`` (an
+        initial override of ``"chamber.p"``), else None."""
+        p = self.params
+        if name != "p" or p.thermal == "adiabatic":
+            return None
+        V = p.dead_volume + p.area * states["x"]
+        return "m", float(mass_of_pressure(p.thermal, pressure, V, p.pressure, p.temperature))
+
     # ------------------------------------------------------------- kernels
     @classmethod
     def compiled(cls, g):
@@ -229,30 +248,40 @@ class BrakeChamber(WallHeat, Component):
         return (q.hA0 + q.hA1 * pos) * (q.T_wall - T)
 
     @classmethod
-    def _T(cls, g, x, V):
+    def _p(cls, g, x, V):
+        """The pressure [Pa]: the state ``p`` (adiabatic), else from the mass
+        ``m`` and the volume ``V`` (:func:`components._piston.cavity_pressure`)."""
+        if g.opt.thermal == "adiabatic":
+            return x["p"]
+        return per_evaluation(x, "chamber_p", cavity_pressure, g.opt.thermal, x["m"], V, g.p.pressure,
+                              g.p.temperature)
+
+    @classmethod
+    def _T(cls, g, x, V, p):
         mode = g.opt.thermal
         if mode == "isothermal":
-            return np.broadcast_to(g.p.temperature, x["p"].shape)
+            return np.broadcast_to(g.p.temperature, p.shape)
         if mode == "isentropic":
-            return isentropic_temperature(x["p"], g.p.pressure, g.p.temperature)
-        return np.maximum(x["p"], 1.0) * V / (np.maximum(x["m"], 1e-300) * R_AIR)
+            return isentropic_temperature(p, g.p.pressure, g.p.temperature)
+        return np.maximum(p, 1.0) * V / (np.maximum(x["m"], 1e-300) * R_AIR)
 
     @classmethod
     def node_state(cls, g, x, u):
         V = g.p.dead_volume + g.p.area * x["x"]
-        return {"port": x["p"]}, {"port": cls._T(g, x, V)}
+        p = cls._p(g, x, V)
+        return {"port": p}, {"port": cls._T(g, x, V, p)}
 
     @classmethod
     def derivatives(cls, g, x, u, P, T, m, H):
         q = g.p
-        pos, vel, p = x["x"], x["v"], x["p"]
-        V = q.dead_volume + q.area * pos
-        h_in = H["port"]
+        pos, vel, p = x["x"], x["v"], P["port"]
         if g.opt.thermal == "adiabatic":  # wall heat, dU/dt = H + h A_w (T_w - T) - p dV/dt
-            h_in = h_in + cls._wall_heat(g, pos, T["port"])
-        d = {"p": volume_pressure_rate(g.opt.thermal, p, T["port"], V, q.area * vel, m["port"], h_in)}
-        if g.opt.thermal == "adiabatic":
-            d["m"] = m["port"]
+            V = q.dead_volume + q.area * pos
+            h_in = H["port"] + cls._wall_heat(g, pos, T["port"])
+            d = {"p": volume_pressure_rate(g.opt.thermal, p, T["port"], V, q.area * vel, m["port"], h_in),
+                 "m": m["port"]}
+        else:  # the mass is the state
+            d = {"m": m["port"]}
         d["x"] = vel
         d["v"] = chamber_acceleration(p, pos, vel, q.area, q.p_atm, q.spring_preload, q.spring_rate,
                                       q.load_stiffness, q.contact_stroke, q.stroke, q.stop_stiffness,
@@ -279,9 +308,8 @@ class BrakeChamber(WallHeat, Component):
     def outputs(cls, g, x, u, P, T, m, H):
         q = g.p
         V = q.dead_volume + q.area * x["x"]
-        mass = x["m"] if "m" in x else x["p"] * V / (R_AIR * T["port"])
-        force = q.area * (x["p"] - q.p_atm) - q.spring_rate * x["x"] - q.spring_preload
-        return {"T": T["port"], "m": mass, "V": V, "force": force, "net_force": force,
+        force = q.area * (P["port"] - q.p_atm) - q.spring_rate * x["x"] - q.spring_preload
+        return {"p": P["port"], "T": T["port"], "m": x["m"], "V": V, "force": force, "net_force": force,
                 "push_rod_force": np.maximum(force, 0.0), "mdot": m["port"],
                 "q_wall": cls._wall_heat(g, x["x"], T["port"])}
 

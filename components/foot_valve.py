@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
+from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT, mass_of_pressure
 from netsim.units import PSI
 
 from ._fast import FOOT_VALVE_PARAMS, foot_valve_flows
-from ._piston import (Thermal, cavity_rates, cavity_state_specs, cavity_temperature, per_evaluation, seat_area,
+from ._piston import (Thermal, cavity_pressure, cavity_rates, cavity_state_specs, cavity_temperature, per_evaluation,
+                      seat_area,
                       seat_flow, seat_mode)
 
 __all__ = ["FootValve", "FootValveParams"]
@@ -205,7 +206,10 @@ class FootValve(Component):
     Ports: ``primary_supply`` (flow), ``primary_delivery`` (volume),
     ``secondary_supply`` (flow), ``secondary_delivery`` (volume), ``exhaust``
     (flow, common to both sections). Input ``pedal`` (travel fraction, [0, 1]).
-    States ``p_primary``, ``p_secondary`` [Pa] (and ``m_*`` [kg] if adiabatic).
+    States ``p_primary``, ``p_secondary`` [Pa] (and ``m_*`` [kg] if adiabatic);
+    isentropic: ``m_primary``, ``m_secondary`` [kg] instead (the mass is the
+    state, :func:`netsim.gas.mass_is_state`: mass conservation by
+    construction), with ``p_primary``, ``p_secondary`` as output variables.
     Variables: ``mode_primary``, ``mode_secondary`` (+1 inlet open, 0 lapped,
     -1 exhaust open; open means a lift above 1 um), ``area_inlet_primary``, ``area_exhaust_primary``,
     ``area_inlet_secondary``, ``area_exhaust_secondary`` [m^2] (Cd included),
@@ -272,6 +276,32 @@ class FootValve(Component):
         p = self.params
         return cavity_state_specs([(n, getattr(p, v), doc) for n, v, doc in self._CAV], p.thermal)
 
+    def variable_specs(self):
+        """The class's variables, plus the cavity pressures ``p_<cavity>`` where the masses are the states."""
+        v = type(self).variables
+        if self.params.thermal == "isentropic":
+            v += tuple(VariableSpec(f"p_{n}", "Pa", f"absolute pressure of the {doc}") for n, _, doc in self._CAV)
+        return v
+
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m_<cavity>", mass)`` giving an isentropic cavity the absolute
+        pressure ``pressure`` [Pa] (an initial override of ``"valve.p_<cavity>"``), else None."""
+        p = self.params
+        for n, v, _ in self._CAV:
+            if name == f"p_{n}" and p.thermal == "isentropic":
+                return f"m_{n}", float(mass_of_pressure("isentropic", pressure, getattr(p, v), p.pressure,
+                                                        p.temperature))
+        return None
+
+    @classmethod
+    def _pressures(cls, g, x):
+        """``(p_primary, p_secondary)`` [Pa]: the states, or (isentropic) from the masses (once per evaluation)."""
+        if g.opt.thermal != "isentropic":
+            return x["p_primary"], x["p_secondary"]
+        q = g.p
+        return per_evaluation(x, "cavity_p", lambda: tuple(
+            cavity_pressure("isentropic", x[f"m_{n}"], q[v], q.pressure, q.temperature) for n, v, _ in cls._CAV))
+
     def initial_state(self):
         p = self.params
         init = {}
@@ -320,8 +350,9 @@ class FootValve(Component):
     def _sections(cls, g, x, u):
         """Seat lifts/areas and push force of both sections (quasi-static pistons)."""
         q = g.p
-        g1 = x["p_primary"] - q.p_atm
-        g2 = x["p_secondary"] - q.p_atm
+        pp, ps = cls._pressures(g, x)
+        g1 = pp - q.p_atm
+        g2 = ps - q.p_atm
         f1 = _primary_free(q, u["pedal"] * q.plunger_stroke, g1)
         h1, y1_free = _seat_lifts(g.branch, f1, q.k1, q)
         y1 = y1_free if g.branch else np.minimum(y1_free, q.piston_gap)
@@ -359,10 +390,11 @@ class FootValve(Component):
     def node_state(cls, g, x, u):
         q, mode = g.p, g.opt.thermal
         T = {}
+        pr = dict(zip(("primary", "secondary"), cls._pressures(g, x)))
         for n, v, _ in cls._CAV:
-            T[f"{n}_delivery"] = cavity_temperature(mode, x[f"p_{n}"], x.get(f"m_{n}"), q[v], q.pressure,
+            T[f"{n}_delivery"] = cavity_temperature(mode, pr[n], x.get(f"m_{n}"), q[v], q.pressure,
                                                     q.temperature)
-        return {"primary_delivery": x["p_primary"], "secondary_delivery": x["p_secondary"]}, T
+        return {"primary_delivery": pr["primary"], "secondary_delivery": pr["secondary"]}, T
 
     @classmethod
     def _all_flows(cls, g, x, u, P, T):
@@ -378,11 +410,11 @@ class FootValve(Component):
         """:meth:`_sections` and :meth:`_flows` as one compiled call
         (:func:`components._fast.foot_valve_flows`; equal to rounding,
         ``tests/test_fast_path.py``)."""
-        pp = x["p_primary"]
+        pp, ps = cls._pressures(g, x)
         if pp.ndim == 1:  # a single point (the integrator's rhs): no broadcasting needed
             c = np.ascontiguousarray
             out = np.empty((8, pp.size))
-            foot_valve_flows(c(pp), c(x["p_secondary"]), c(u["pedal"]), np.array([P[k] for k in cls._PORTS]),
+            foot_valve_flows(c(pp), c(ps), c(u["pedal"]), np.array([P[k] for k in cls._PORTS]),
                              np.array([T[k] for k in cls._PORTS]), g.p.flows_q, out)
             return dict(zip(cls._OUT, out))
         shape = np.broadcast_shapes(pp.shape, *(np.shape(P[k]) for k in cls._PORTS))
@@ -393,7 +425,7 @@ class FootValve(Component):
         Pm = np.array([flat(P[k]) for k in cls._PORTS])
         Tm = np.array([flat(T[k]) for k in cls._PORTS])
         out = np.empty((8, Pm.shape[1]))
-        foot_valve_flows(flat(pp), flat(x["p_secondary"]), flat(u["pedal"]), Pm, Tm,
+        foot_valve_flows(flat(pp), flat(ps), flat(u["pedal"]), Pm, Tm,
                          np.array([flat(g.p[k]) for k in FOOT_VALVE_PARAMS]), out)
         return {k: out[j].reshape(shape) for j, k in enumerate(cls._OUT)}
 
@@ -409,10 +441,15 @@ class FootValve(Component):
     def derivatives(cls, g, x, u, P, T, m, H):
         f = per_evaluation(x, "flows", cls._all_flows, g, x, u, P, T)
         d = {}
+        mass = g.opt.thermal == "isentropic"  # the masses are the states
         for (n, v, _), k in zip(cls._CAV, "12"):
             port = f"{n}_delivery"
-            dp, dm = cavity_rates(g.opt.thermal, x[f"p_{n}"], T[port], g.p[v], 0.0,
-                                  m[port] + f["m_in" + k] - f["m_ex" + k], H[port] + f["h_in" + k] - f["h_ex" + k])
+            dp, dm = cavity_rates(g.opt.thermal, P[port], T[port], g.p[v], 0.0,
+                                  m[port] + f["m_in" + k] - f["m_ex" + k], H[port] + f["h_in" + k] - f["h_ex" + k],
+                                  mass_state=mass)
+            if mass:
+                d[f"m_{n}"] = dm
+                continue
             d[f"p_{n}"] = dp
             if g.opt.thermal == "adiabatic":
                 d[f"m_{n}"] = dm
@@ -424,7 +461,10 @@ class FootValve(Component):
         s = cls._sections(g, x, u)
         f = cls._flows(g, x, P, T, s)
 
-        return {
+        extra = {}
+        if g.opt.thermal == "isentropic":
+            extra = {"p_primary": P["primary_delivery"], "p_secondary": P["secondary_delivery"]}
+        return extra | {
             "mode_primary": seat_mode(s["y1"], s["h1"]), "mode_secondary": seat_mode(s["y2"], s["h2"]),
             "area_inlet_primary": s["a_in1"], "area_exhaust_primary": s["a_ex1"],
             "area_inlet_secondary": s["a_in2"], "area_exhaust_secondary": s["a_ex2"],

@@ -46,10 +46,10 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_flow)
+from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, mass_of_pressure, orifice_flow)
 
 from ._fast import line_end_enthalpy_v, line_rates
-from ._piston import cavity_temperature
+from ._piston import cavity_pressure, cavity_temperature
 from netsim.units import INCH
 
 __all__ = ["Line", "LineParams", "HOSE_BORE", "MAX_SEGMENTS", "POINTS_PER_WAVELENGTH", "MOMENTUM_UPWIND"]
@@ -225,8 +225,12 @@ class Line(Component):
     sum to A L. Nodes, ``thermal="adiabatic"``:
     dm_i/dt = F_i - F_{i+1}, dp_i/dt = (gamma - 1)(H_i - H_{i+1})/V_i with the
     face enthalpy flows H_j = F_j (c_p T_up + u_j^2/2) (T_i = p_i V_i/(m_i R));
-    ``isentropic``/``isothermal``: dp_i/dt = k R T_i (F_i - F_{i+1})/V_i,
-    k = gamma resp. 1. Inner faces:
+    ``isothermal``: dp_i/dt = R T_0 (F_i - F_{i+1})/V_i; ``isentropic``: the
+    node's state is its mass, dm_i/dt = F_i - F_{i+1}, and
+    p_i = P_0 (m_i/(V_i rho_0))^gamma, rho_0 = P_0/(R T_0) (the seed's
+    dp_i/dt = gamma R T_i (F_i - F_{i+1})/V_i in exact arithmetic, with the
+    line's mass linear in the states: a closed network keeps it to
+    round-off; the node pressures are the output variables ``p{i}``). Inner faces:
 
     .. math:: \\frac{dF_j}{dt} = \\frac{A}{h}\\Big(\\tilde p_{j-1} - \\tilde p_j
         + \\frac{I_{j-1} - I_j}{A} - \\Delta p_{f,j} - \\Delta p_{u,j}\\Big)
@@ -275,12 +279,14 @@ class Line(Component):
     constant p_a and no delay, p_f(t) = p_a + (p_f(0) - p_a) exp(-t/tau).
 
     **Ports** ``a`` and ``b``, kinds per ``ends``.
-    **States** lumped: ``p0 .. p{N-1}`` [Pa], ``mdot{j}`` [kg/s] for every
+    **States** lumped: ``p0 .. p{N-1}`` [Pa] (isentropic: ``m0 .. m{N-1}`` [kg]
+    instead; adiabatic: both), ``mdot{j}`` [kg/s] for every
     face that is a state (j = 1..N-1, plus 0 and N at flow ends);
     lowpass: ``p_d0 .. p_d{n-1}`` (if delay > 0) and ``p_f`` [Pa].
     **Variables** ``mdot_a`` (flow into the line at a), ``mdot_b`` (flow out of
     the line at b) [kg/s], ``p_a``, ``p_b`` [Pa] (pressures at the two ends),
-    ``mass`` [kg] (air in the line; 0 for lowpass), ``p_f`` [Pa] (lowpass).
+    ``mass`` [kg] (air in the line; 0 for lowpass), ``p_f`` [Pa] (lowpass),
+    ``p0 .. p{N-1}`` [Pa] (isentropic lumped: the node pressures).
     No inputs.
 
     Examples
@@ -394,10 +400,14 @@ class Line(Component):
         A = 0.25 * math.pi * p.bore**2
         # nominal mass flow: choked flow of the bore at 1 bar (atol of a flow state)
         m_scale = 0.0404 * 1e5 * A / math.sqrt(p.temperature)
-        nodes = tuple(StateSpec(f"p{i}", "Pa", f"pressure of node {i}", scale=1e5) for i in range(self._n))
+        m0 = 1e5 * A * self.segment_length / (R_AIR * p.temperature)
+        masses = tuple(StateSpec(f"m{i}", "kg", f"mass of air in node {i}", scale=m0) for i in range(self._n))
+        if p.thermal == "isentropic":  # the mass is the state (netsim.gas.mass_is_state)
+            nodes = masses
+        else:
+            nodes = tuple(StateSpec(f"p{i}", "Pa", f"pressure of node {i}", scale=1e5) for i in range(self._n))
         if p.thermal == "adiabatic":
-            m0 = 1e5 * A * self.segment_length / (R_AIR * p.temperature)
-            nodes += tuple(StateSpec(f"m{i}", "kg", f"mass of air in node {i}", scale=m0) for i in range(self._n))
+            nodes += masses
         faces = tuple(StateSpec(f"mdot{j}", "kg/s", f"mass flow through face {j} (towards b)", scale=m_scale)
                       for j in self._faces())
         if p.unsteady_friction:
@@ -415,7 +425,22 @@ class Line(Component):
              VariableSpec("mass", "kg", "mass of air in the line (0 for lowpass)"))
         if self.params.model == "lowpass":
             v += (VariableSpec("p_f", "Pa", "filtered (virtual) inlet pressure"),)
+        elif self.params.thermal == "isentropic":  # the node pressures, where the masses are the states
+            v += tuple(VariableSpec(f"p{i}", "Pa", f"pressure of node {i}") for i in range(self._n))
         return v
+
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m{i}", mass)`` giving node i of an isentropic lumped line the
+        absolute pressure ``pressure`` [Pa] (an initial override of
+        ``"line.p{i}"``), else None."""
+        p = self.params
+        if p.model != "lumped" or p.thermal != "isentropic" or not name.startswith("p") or not name[1:].isdigit():
+            return None
+        i = int(name[1:])
+        if i >= self._n:
+            return None
+        V = self.node_volumes()[i]
+        return f"m{i}", float(mass_of_pressure("isentropic", pressure, V, p.pressure, p.temperature))
 
     # ------------------------------------------------------------ Jacobian structure
     def _n_node_states(self) -> int:
@@ -502,7 +527,7 @@ class Line(Component):
     def initial_state(self):
         p = self.params
         x = {s.name: (p.pressure if s.unit == "Pa" else 0.0) for s in self.state_specs()}
-        if p.model == "lumped" and p.thermal == "adiabatic":
+        if p.model == "lumped" and p.thermal in ("adiabatic", "isentropic"):
             for i, V in enumerate(self.node_volumes()):
                 x[f"m{i}"] = p.pressure * V / (R_AIR * p.temperature)
         return x
@@ -528,8 +553,8 @@ class Line(Component):
         faces = c0._faces()
         assert faces == list(range(faces[0], faces[-1] + 1))  # a contiguous range of faces
         g.opt["face_slice"] = slice(faces[0], faces[-1] + 1)
-        g.opt["p_names"] = tuple(f"p{i}" for i in range(n))
-        g.opt["m_names"] = tuple(f"m{i}" for i in range(n)) if g.opt.thermal == "adiabatic" else ()
+        g.opt["p_names"] = tuple(f"p{i}" for i in range(n)) if g.opt.thermal != "isentropic" else ()
+        g.opt["m_names"] = tuple(f"m{i}" for i in range(n)) if g.opt.thermal != "isothermal" else ()
         g.opt["f_names"] = tuple(f"mdot{j}" for j in faces)
         g.opt["z_names"] = (tuple(f"z{k}_{j}" for k in (1, 2) for j in faces) if g.opt.unsteady_friction else ())
         h = np.array([c.segment_length for c in g.components])
@@ -581,8 +606,12 @@ class Line(Component):
 
     @classmethod
     def _compute_nodes(cls, g, x):
-        p = cls._block(x, 0, g.opt.p_names)
-        m = cls._block(x, g.opt.N, g.opt.m_names) if g.opt.m_names else p
+        if g.opt.thermal == "isentropic":  # the masses are the states
+            m = cls._block(x, 0, g.opt.m_names)
+            p = cavity_pressure("isentropic", m, g.p.V, g.p.pressure[:, None], g.p.temperature[:, None])
+        else:
+            p = cls._block(x, 0, g.opt.p_names)
+            m = cls._block(x, g.opt.N, g.opt.m_names) if g.opt.m_names else p
         T = cavity_temperature(g.opt.thermal, p, m if g.opt.m_names else None, g.p.V, g.p.pressure[:, None],
                                g.p.temperature[:, None])
         return p, m, T
@@ -710,4 +739,7 @@ class Line(Component):
             mass = np.sum(mn, axis=-1)
         else:
             mass = np.sum(p * g.p.V / (R_AIR * Tn), axis=-1)
-        return {"mdot_a": F[..., 0], "mdot_b": F[..., -1], "p_a": P["a"], "p_b": P["b"], "mass": mass}
+        out = {"mdot_a": F[..., 0], "mdot_b": F[..., -1], "p_a": P["a"], "p_b": P["b"], "mass": mass}
+        if not g.opt.p_names:  # isentropic: the node pressures
+            out.update({f"p{i}": p[..., i] for i in range(g.opt.N)})
+        return out

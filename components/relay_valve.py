@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
+from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT, mass_is_state, mass_of_pressure
 from netsim.units import PSI
 
-from ._piston import (Thermal, branch_friction, cavity_rates, cavity_state_specs, cavity_temperature,
+from ._piston import (Thermal, branch_friction, cavity_pressure, cavity_rates, cavity_state_specs, cavity_temperature,
                       karnopp_friction, per_evaluation, poppet_contact, seat_area, seat_flow, seat_mode,
                       stop_force)
 
@@ -216,7 +216,11 @@ class RelayValve(Component):
     delivery cavity), ``exhaust`` (flow, to atmosphere).
 
     States: ``p_control``, ``p_delivery`` [Pa] (and ``m_control``,
-    ``m_delivery`` [kg] if adiabatic), ``x`` [m], ``v`` [m/s].
+    ``m_delivery`` [kg] if adiabatic), ``x`` [m], ``v`` [m/s]. With
+    ``thermal="isentropic"`` or ``"isothermal"`` the cavities (swept by the
+    piston) carry their masses ``m_control``, ``m_delivery`` [kg] instead of
+    the pressures (:func:`netsim.gas.mass_is_state`: mass conservation by
+    construction), and ``p_control``, ``p_delivery`` are output variables.
 
     Variables: ``mode`` (+1 apply: inlet open, 0 lapped, -1 exhaust open; a
     seat counts as open above 1 um lift, as a closing seat is approached
@@ -286,9 +290,34 @@ class RelayValve(Component):
         return (("control", q.control_volume, 1.0, "dome (control chamber)"),
                 ("delivery", q.delivery_volume, -1.0, "delivery cavity"))
 
+    def variable_specs(self):
+        """The class's variables, plus ``p_<cavity>`` of every cavity whose
+        state is its mass (:meth:`mass_state`)."""
+        p = self.params
+        return type(self).variables + tuple(
+            VariableSpec(f"p_{n}", "Pa", f"absolute pressure of the {doc}")
+            for n, _, sign, doc in self.cavities(p) if self.mass_state(p.thermal, sign))
+
+    @staticmethod
+    def mass_state(thermal, sign):
+        """True if a cavity of volume ``V0 + sign A_p x`` carries its mass as
+        its state under ``thermal`` (:func:`netsim.gas.mass_is_state`)."""
+        return mass_is_state(thermal, sign != 0.0)
+
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m_<cavity>", mass)`` giving a cavity whose state is its mass the
+        absolute pressure ``pressure`` [Pa] at the piston travel
+        ``states["x"]`` (an initial override of ``"valve.p_<cavity>"``), else None."""
+        p = self.params
+        for n, V0, sign, _ in self.cavities(p):
+            if name == f"p_{n}" and self.mass_state(p.thermal, sign):
+                V = V0 + sign * p.piston_area * states["x"]
+                return f"m_{n}", float(mass_of_pressure(p.thermal, pressure, V, p.pressure, p.temperature))
+        return None
+
     def state_specs(self):
         p = self.params
-        cav = [(n, V, doc) for n, V, _, doc in self.cavities(p)]
+        cav = [(n, V, doc, sign != 0.0) for n, V, sign, doc in self.cavities(p)]
         return cavity_state_specs(cav, p.thermal) + self._extra_states() + (
             StateSpec("x", "m", "piston travel from its top stop (down = toward inlet opening)", scale=1e-3),
             StateSpec("v", "m/s", "piston velocity", scale=1e-1),
@@ -326,7 +355,7 @@ class RelayValve(Component):
 
     @classmethod
     def _cavity_state(cls, g, x):
-        """Volumes, their rates and temperatures of every cavity, by name (once per evaluation)."""
+        """Volumes, their rates, temperatures and pressures of every cavity, by name (once per evaluation)."""
         return per_evaluation(x, "cavities", cls._compute_cavity_state, g, x)
 
     @classmethod
@@ -336,8 +365,12 @@ class RelayValve(Component):
         for n, V0, sign, _ in cls.cavities(q):
             V = V0 + sign * q.piston_area * x["x"]
             dV = sign * q.piston_area * x["v"]
-            T = cavity_temperature(mode, x[f"p_{n}"], x.get(f"m_{n}"), V, q.pressure, q.temperature)
-            out[n] = (V, dV, T)
+            if cls.mass_state(mode, sign):  # the mass is the state
+                p = cavity_pressure(mode, x[f"m_{n}"], V, q.pressure, q.temperature)
+            else:
+                p = x[f"p_{n}"]
+            T = cavity_temperature(mode, p, x.get(f"m_{n}"), V, q.pressure, q.temperature)
+            out[n] = (V, dV, T, p)
         return out
 
     @classmethod
@@ -373,7 +406,7 @@ class RelayValve(Component):
         """Inlet (supply -> delivery) and exhaust (delivery -> exhaust) mass and enthalpy flows."""
         q = g.p
         _, _, _, a_in, a_ex = seats
-        pd, Td = x["p_delivery"], T["delivery"]
+        pd, Td = cls._cavity_state(g, x)["delivery"][3], T["delivery"]
         m_in, h_in = seat_flow(P["supply"], T["supply"], pd, Td, a_in, q.b_lam)
         m_ex, h_ex = seat_flow(pd, Td, P["exhaust"], T["exhaust"], a_ex, q.b_lam)
         return m_in, h_in, m_ex, h_ex
@@ -384,7 +417,7 @@ class RelayValve(Component):
         q = g.p
         pos, vel = x["x"], x["v"]
         f_pop = seats[0]
-        F = (q.piston_area * (p_dome - x["p_delivery"]) - q.spring_preload - q.spring_rate * pos - f_pop
+        F = (q.piston_area * (p_dome - cls._cavity_state(g, x)["delivery"][3]) - q.spring_preload - q.spring_rate * pos - f_pop
              - q.viscous * vel + stop_force(pos, vel, 0.0, q.stroke, q.stop_stiffness, q.stop_damping))
         if g.branch:  # sliding: the Coulomb force is constant, so it drops out of the Jacobian
             fric = branch_friction(g.branch, q.coulomb)
@@ -395,7 +428,7 @@ class RelayValve(Component):
     @classmethod
     def node_state(cls, g, x, u):
         cs = cls._cavity_state(g, x)
-        return ({"control": x["p_control"], "delivery": x["p_delivery"]},
+        return ({"control": cs["control"][3], "delivery": cs["delivery"][3]},
                 {"control": cs["control"][2], "delivery": cs["delivery"][2]})
 
     @classmethod
@@ -406,9 +439,14 @@ class RelayValve(Component):
     @classmethod
     def _write_cavities(cls, g, x, d, cs, inflow):
         """Pressure (and mass) rates of each cavity from its net (m, H) inflow."""
+        signs = {n: sign for n, _, sign, _ in cls.cavities(g.p)}
         for n, (mdot, H) in inflow.items():
-            V, dV, Tn = cs[n]
-            dp, dm = cavity_rates(g.opt.thermal, x[f"p_{n}"], Tn, V, dV, mdot, H)
+            V, dV, Tn, pn = cs[n]
+            mass = cls.mass_state(g.opt.thermal, signs[n])
+            dp, dm = cavity_rates(g.opt.thermal, pn, Tn, V, dV, mdot, H, mass_state=mass)
+            if mass:
+                d[f"m_{n}"] = dm
+                continue
             d[f"p_{n}"] = dp
             if g.opt.thermal == "adiabatic":
                 d[f"m_{n}"] = dm
@@ -423,7 +461,7 @@ class RelayValve(Component):
             # inflow through the supply port enters, flow into the exhaust port leaves
             "delivery": (m["delivery"] + m["supply"] + m["exhaust"], H["delivery"] + H["supply"] + H["exhaust"]),
         })
-        d["x"], d["v"] = cls._piston_rates(g, x, x[f"p_{cls._dome}"], seats)
+        d["x"], d["v"] = cls._piston_rates(g, x, cs[cls._dome][3], seats)
         return d
 
     @classmethod
@@ -435,12 +473,13 @@ class RelayValve(Component):
     def outputs(cls, g, x, u, P, T, m, H):
         q = g.p
         seats = cls._seats(g, x)
+        cs = cls._cavity_state(g, x)
         _, lift_in, lift_ex, a_in, a_ex = seats
-        return {
+        return {f"p_{n}": cs[n][3] for n, _, sign, _ in cls.cavities(q) if cls.mass_state(g.opt.thermal, sign)} | {
             "mode": cls._mode(seats),
             "lift_inlet": lift_in, "lift_exhaust": lift_ex,
             "area_inlet": a_in, "area_exhaust": a_ex,
             "mdot_supply": m["supply"], "mdot_exhaust": -m["exhaust"],
-            "force": q.piston_area * (x[f"p_{cls._dome}"] - x["p_delivery"]),
+            "force": q.piston_area * (cs[cls._dome][3] - cs["delivery"][3]),
             "T_control": T["control"], "T_delivery": T["delivery"],
         }

@@ -8,7 +8,9 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import GAMMA, R_AIR, isentropic_temperature, volume_pressure_rate
+from netsim.gas import GAMMA, R_AIR, isentropic_temperature, mass_of_pressure, volume_pressure_rate
+
+from ._piston import cavity_pressure, per_evaluation
 
 from ._wall_heat import WallHeat, heat_transfer_param, wall_temperature_param
 
@@ -74,8 +76,12 @@ class Reservoir(WallHeat, Component):
         - ``isothermal``: T fixed; state ``p``; ``dP/dt = R T mdot / V``.
         - ``isentropic``: the seed's model, for reproducing the paper; not
           energy-conserving on fills (the inflow is given the volume's own
-          temperature); state ``p``; ``dP/dt = gamma R T mdot / V`` with
-          ``T = T_0 (P/P_0)^((gamma-1)/gamma)``.
+          temperature); state ``m`` (the mass, not the pressure: ``dm/dt = mdot``
+          is linear in the flows, so a closed network keeps its total mass
+          to round-off), ``P = P_0 (m / (V rho_0))^gamma`` with
+          ``rho_0 = P_0 / (R T_0)`` and ``T = T_0 (P/P_0)^((gamma-1)/gamma)``
+          (the seed's ``dP/dt = gamma R T mdot / V`` in exact arithmetic);
+          ``p`` is an output variable.
     heat_transfer : float
         Wall heat transfer coefficient h [W/(m^2 K)], default 0 (adiabatic
         walls); physics.md sec. 12 gives 10-50 for pneumatic chambers.
@@ -139,10 +145,21 @@ class Reservoir(WallHeat, Component):
 
     def state_specs(self):
         p = self.params
+        m = StateSpec("m", "kg", "mass of air", scale=1e5 * p.volume / (R_AIR * 293.15))
+        if p.thermal == "isentropic":  # the mass is the state (netsim.gas.mass_is_state)
+            return (m,)
         s = (StateSpec("p", "Pa", "absolute pressure", scale=1e5),)
         if p.thermal == "adiabatic":
-            s += (StateSpec("m", "kg", "mass of air", scale=1e5 * p.volume / (R_AIR * 293.15)),)
+            s += (m,)
         return s
+
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m", mass)`` giving the isentropic tank the absolute pressure
+        ``pressure`` [Pa] (an initial override of ``"tank.p"``), else None."""
+        p = self.params
+        if name != "p" or p.thermal != "isentropic":
+            return None
+        return "m", float(mass_of_pressure("isentropic", pressure, p.volume, p.pressure, p.temperature))
 
     def initial_state(self):
         p = self.params
@@ -163,20 +180,32 @@ class Reservoir(WallHeat, Component):
         g.p["T_wall"] = np.array([c.effective_wall_temperature for c in g.components])
 
     @classmethod
-    def _T(cls, g, x):
+    def _p(cls, g, x):
+        """The pressure [Pa]: the state ``p``, or from the mass (isentropic)."""
+        if g.opt.thermal == "isentropic":
+            return per_evaluation(x, "tank_p", cavity_pressure, "isentropic", x["m"], g.p.volume, g.p.pressure,
+                                  g.p.temperature)
+        return x["p"]
+
+    @classmethod
+    def _T(cls, g, x, p=None):
         mode = g.opt.thermal
+        p = cls._p(g, x) if p is None else p
         if mode == "isothermal":
-            return np.broadcast_to(g.p.temperature, x["p"].shape)
+            return np.broadcast_to(g.p.temperature, p.shape)
         if mode == "isentropic":
-            return isentropic_temperature(x["p"], g.p.pressure, g.p.temperature)
-        return np.maximum(x["p"], 1.0) * g.p.volume / (np.maximum(x["m"], 1e-300) * R_AIR)
+            return isentropic_temperature(p, g.p.pressure, g.p.temperature)
+        return np.maximum(p, 1.0) * g.p.volume / (np.maximum(x["m"], 1e-300) * R_AIR)
 
     @classmethod
     def node_state(cls, g, x, u):
-        return {"port": x["p"]}, {"port": cls._T(g, x)}
+        p = cls._p(g, x)
+        return {"port": p}, {"port": cls._T(g, x, p)}
 
     @classmethod
     def derivatives(cls, g, x, u, P, T, m, H):
+        if g.opt.thermal == "isentropic":  # the mass is the state
+            return {"m": m["port"]}
         h_in = H["port"]
         if g.opt.thermal == "adiabatic":  # wall heat, dU/dt = H + h A_w (T_w - T)
             h_in = h_in + g.p.hA * (g.p.T_wall - T["port"])
@@ -188,4 +217,4 @@ class Reservoir(WallHeat, Component):
     @classmethod
     def outputs(cls, g, x, u, P, T, m, H):
         mass = x["m"] if "m" in x else x["p"] * g.p.volume / (R_AIR * T["port"])
-        return {"T": T["port"], "m": mass, "mdot": m["port"], "q_wall": g.p.hA * (g.p.T_wall - T["port"])}
+        return {"p": P["port"], "T": T["port"], "m": mass, "mdot": m["port"], "q_wall": g.p.hA * (g.p.T_wall - T["port"])}

@@ -156,7 +156,10 @@ class TrailerRelayModulator(RelayValve):
 
     States: ``p_control``, ``p_dome``, ``p_delivery`` [Pa] (and ``m_*`` [kg] if
     adiabatic), ``s_hold``, ``s_vent`` [-] (opening fractions, start 1 and 0),
-    ``x`` [m], ``v`` [m/s].
+    ``x`` [m], ``v`` [m/s]; a cavity whose state is its mass
+    (:meth:`RelayValve.mass_state`: all three if isentropic, dome and delivery
+    if isothermal) carries ``m_<cavity>`` instead of ``p_<cavity>``, which is
+    then an output variable.
 
     Variables: those of :class:`RelayValve` (``force`` uses the dome pressure;
     ``mdot_exhaust`` is the relay exhaust only) plus ``mdot_hold`` (control ->
@@ -208,7 +211,7 @@ class TrailerRelayModulator(RelayValve):
     @classmethod
     def _dome_flows(cls, g, x, P, T, cs):
         q = g.p
-        pc, pdome = x["p_control"], x["p_dome"]
+        pc, pdome = cs["control"][3], cs["dome"][3]
         Tc, Tdome = T["control"], cs["dome"][2]
         a_h = q.cd * q.hold_area * np.clip(x["s_hold"], 0.0, 1.0)
         a_v = q.cd * q.vent_area * np.clip(x["s_vent"], 0.0, 1.0)
@@ -242,7 +245,7 @@ class TrailerRelayModulator(RelayValve):
             "dome": (m_h - m_v, h_h - h_v),
             "delivery": (m["delivery"] + m_in - m_ex, H["delivery"] + h_in - h_ex),
         })
-        d["x"], d["v"] = cls._piston_rates(g, x, x["p_dome"], seats)
+        d["x"], d["v"] = cls._piston_rates(g, x, cs["dome"][3], seats)
         t_hold, t_vent = cls._targets(g, u)
         d["s_hold"] = first_order_lag(x["s_hold"], t_hold, g.p.lag)
         d["s_vent"] = first_order_lag(x["s_vent"], t_vent, g.p.lag)

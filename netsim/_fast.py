@@ -112,6 +112,24 @@ def isentropic_temperature(p, p0, T0):
 
 
 @numba.njit(cache=True, error_model="numpy")
+def isentropic_pressure_scalar(m, V, p0, T0):
+    """p0 (m / (V rho0))^gamma [Pa], rho0 = p0 / (R T0): the pressure of
+    ``m`` [kg] of air in ``V`` [m^3] on the isentrope through (p0, T0); for
+    m < 0 (a solver trial state only) its odd extension -p0 (-m / (V rho0))^gamma
+    (continuous and monotonic through 0, never NaN)."""
+    r = m * (_R * T0) / (V * p0)
+    if r >= 0.0:
+        return p0 * r ** _G
+    return -p0 * (-r) ** _G
+
+
+@lazy_vectorize(["float64(float64, float64, float64, float64)"])
+def isentropic_pressure(m, V, p0, T0):
+    """Element-wise :func:`isentropic_pressure_scalar` [Pa]."""
+    return isentropic_pressure_scalar(m, V, p0, T0)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def upstream_temperature_scalar(p1, T1, p2, T2, b_lam):
     """Upstream temperature blended across zero pressure difference: T1 beyond
     the laminar band for flow 1 -> 2, T2 for 2 -> 1, a C1 smoothstep between."""
@@ -194,4 +212,5 @@ def _plain(f):
 
 orifice_mass_flow = _plain(orifice_mass_flow)
 isentropic_temperature = _plain(isentropic_temperature)
+isentropic_pressure = _plain(isentropic_pressure)
 upstream_temperature = _plain(upstream_temperature)

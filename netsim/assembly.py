@@ -782,14 +782,28 @@ class Assembly:
         mass that keeps the component's own initial temperature, and only
         ``m`` the pressure that keeps it; give both to set the temperature
         (T = p V / (m R)), which must then be physical.
+
+        The pressure of a volume whose state is its mass (an isentropic
+        volume, an isothermal chamber: :func:`netsim.gas.mass_is_state`) can
+        be given too (``{"chamber.p": 5e5}``): it sets the mass that gives that
+        pressure (:meth:`~netsim.Component.mass_for_pressure`, at the
+        component's other initial states, overrides included).
         """
         x = self.x0.copy()
         if initial is None:
             return x
         if isinstance(initial, dict):
             given = set()
+            pressures = []  # (key, value) of pressures of volumes whose state is the mass
             for k, v in initial.items():
                 if k not in self.state_index:
+                    comp, _, sname = str(k).partition(".")
+                    c = self.network._components.get(comp)
+                    if c is not None and c.mass_for_pressure(sname, 1e5, dict(c.initial_state())) is not None:
+                        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                            raise InputError(f"initial: {k!r} must be a number [Pa], not {v!r}")
+                        pressures.append((k, float(v)))
+                        continue
                     from .network import _suggest
 
                     raise InputError(
@@ -801,6 +815,8 @@ class Assembly:
                     raise InputError(f"initial: {k!r} must be a number [{self.state_units[j]}], not {v!r}")
                 x[j] = float(v)
                 given.add(j)
+            for k, v in pressures:
+                self._mass_from_pressure(x, given, k, v)
             self._consistent_masses(x, given)
         else:
             try:
@@ -814,6 +830,25 @@ class Assembly:
             x = arr.copy()
         self.check_state(x, "initial")
         return x
+
+    def _mass_from_pressure(self, x, given, key, value):
+        """Set the mass state of the volume whose pressure ``key`` was given
+        (:meth:`initial`) from the absolute pressure ``value`` [Pa]."""
+        from .limits import P_MAX
+
+        comp, _, sname = key.partition(".")
+        c = self.network._components[comp]
+        if not (np.isfinite(value) and 0.0 < value <= P_MAX):
+            raise InputError(f"initial: {key} = {value:g} Pa is not a physical absolute pressure "
+                             f"(0 < p <= {P_MAX:g} Pa)")
+        own = {s.name: x[self.state_index[f"{comp}.{s.name}"]] for s in c.state_specs()}
+        mname, mass = c.mass_for_pressure(sname, value, own)
+        j = self.state_index[f"{comp}.{mname}"]
+        if j in given:
+            raise InputError(f"initial: give {key!r} or '{comp}.{mname}', not both: the state of "
+                             f"{type(c).__name__} {comp!r} is its mass {mname!r} [kg], its pressure follows from it")
+        x[j] = mass
+        given.add(j)
 
     def _mass_pairs(self):
         """``(component, j_p, j_m)`` for every pressure state with a mass state

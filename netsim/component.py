@@ -423,6 +423,15 @@ class Component:
         """Initial values of the states, by name."""
         return {}
 
+    def mass_for_pressure(self, name: str, pressure: float, states: dict) -> tuple[str, float] | None:
+        """For a volume whose state is its mass but whose pressure ``name``
+        (``"p"``, ``"p_delivery"``, ``"p3"``) is what the user set (an initial
+        override ``{"tank.p": ...}``): ``(mass state name, mass [kg])`` that
+        gives it the absolute pressure ``pressure`` [Pa] at the component's
+        other states ``states`` (by name); None if ``name`` is no such pressure
+        (:func:`netsim.gas.mass_is_state`)."""
+        return None
+
     def port_specs(self) -> tuple[PortSpec, ...]:
         """The ports of this instance (may depend on options, e.g. a line's end kinds)."""
         return self.ports

@@ -44,6 +44,11 @@ __all__ = [
     "isentropic_temperature_reference",
     "iso6358_mass_flow",
     "isentropic_temperature",
+    "isentropic_pressure",
+    "isentropic_pressure_reference",
+    "mass_is_state",
+    "pressure_of_mass",
+    "mass_of_pressure",
     "speed_of_sound",
     "density",
     "THERMAL_MODES",
@@ -385,6 +390,162 @@ def isentropic_temperature_reference(p, p0, T0):
     """
     T = T0 * (np.maximum(p, 1.0) / p0) ** ((GAMMA - 1.0) / GAMMA)
     return T if np.ndim(T) else float(T)
+
+
+def isentropic_pressure(m, V, p0, T0):
+    """Pressure of a mass of air on the isentrope through (p0, T0), compiled.
+
+    See :func:`isentropic_pressure_reference`.
+
+    Examples
+    --------
+    >>> round(float(isentropic_pressure(2 * 1e-3 * 101325.0 / (R_AIR * 293.15), 1e-3, 101325.0, 293.15)))
+    267389
+    """
+    p = _fast.isentropic_pressure(m, V, p0, T0)
+    return p if np.ndim(p) else float(p)
+
+
+def isentropic_pressure_reference(m, V, p0, T0):
+    """Pressure of ``m`` of air in ``V`` on the isentrope through (p0, T0).
+
+    .. math:: P = P_0 (\\rho / \\rho_0)^\\gamma, \\quad \\rho = m / V,
+              \\quad \\rho_0 = P_0 / (R T_0)
+
+    the inverse of ``m = V rho_0 (P/P_0)^(1/gamma)``; with it the
+    temperature :func:`isentropic_temperature` ``T_0 (P/P_0)^((gamma-1)/gamma)``
+    equals ``P V / (m R)``. The isentropic volumes carry ``m`` as their state
+    and take their pressure from this (physics.md sec. 4: mass conservation
+    by construction).
+
+    Parameters
+    ----------
+    m : float or array
+        Mass of air [kg]. A negative mass (which only solver trial states
+        reach) gives the odd extension ``-P_0 (-rho/rho_0)^gamma``: continuous
+        and monotonic through 0, never NaN.
+    V : float or array
+        Volume [m^3], > 0.
+    p0, T0 : float or array
+        Reference (initial) pressure [Pa] and temperature [K].
+
+    Returns
+    -------
+    p : float or array
+        Absolute pressure [Pa].
+
+    Examples
+    --------
+    Twice the reference density: 2^1.4 = 2.639 times the reference pressure:
+
+    >>> round(float(isentropic_pressure_reference(2 * 1e-3 * 101325.0 / (R_AIR * 293.15), 1e-3, 101325.0, 293.15)))
+    267389
+    """
+    r = np.asarray(m, float) * (R_AIR * np.asarray(T0, float)) / (np.asarray(V, float) * np.asarray(p0, float))
+    p = np.sign(r) * np.asarray(p0, float) * np.abs(r) ** GAMMA
+    return p if np.ndim(p) else float(p)
+
+
+def mass_is_state(mode, variable_volume):
+    """True if a volume of thermal model ``mode`` carries its mass ``m`` [kg]
+    as its state instead of its pressure (physics.md sec. 4).
+
+    An ``isentropic`` volume, and an ``isothermal`` one whose volume changes
+    (a chamber, a piston cavity), have a mass that is a nonlinear function of
+    the pressure (``V rho_0 (P/P_0)^(1/gamma)``, ``P V(x) / (R T)``): with ``P``
+    as the state the integrator would keep the total mass of a closed network
+    only to its tolerance. With ``m`` as the state, ``dm/dt`` is the sum of the
+    port flows, linear in them, and the total is kept to round-off; the
+    pressure follows from :func:`pressure_of_mass`. ``adiabatic`` volumes carry
+    both ``P`` and ``m``; an isothermal volume of fixed size keeps ``P``
+    (its mass ``P V / (R T)`` is linear in it).
+
+    Parameters
+    ----------
+    mode : str
+        One of :data:`THERMAL_MODES`.
+    variable_volume : bool
+        Whether the volume changes (a moving piston).
+
+    Examples
+    --------
+    >>> mass_is_state("isentropic", False), mass_is_state("isothermal", True), mass_is_state("isothermal", False)
+    (True, True, False)
+    """
+    if mode not in THERMAL_MODES:
+        raise ValueError(f"thermal mode must be one of {THERMAL_MODES}, not {mode!r}")
+    return mode == "isentropic" or (mode == "isothermal" and bool(variable_volume))
+
+
+def pressure_of_mass(mode, m, V, p0, T0):
+    """Pressure [Pa] of a volume whose state is its mass (:func:`mass_is_state`).
+
+    - ``isentropic``: ``P = P_0 (m / (V rho_0))^gamma``, ``rho_0 = P_0/(R T_0)``
+      (:func:`isentropic_pressure`);
+    - ``isothermal``: ``P = m R T_0 / V``.
+
+    Parameters
+    ----------
+    mode : str
+        ``"isentropic"`` or ``"isothermal"``.
+    m : array
+        Mass of air [kg].
+    V : array
+        Volume [m^3] (its current value for a chamber, ``V_d + A_p x``).
+    p0, T0 : array
+        Reference pressure [Pa] (the isentrope's) and temperature [K] (the
+        isentrope's, or the isothermal model's fixed T).
+
+    Returns
+    -------
+    p : array
+        [Pa]
+
+    Examples
+    --------
+    >>> round(pressure_of_mass("isothermal", 1.2e-3, 1e-3, 1e5, 293.15))
+    100980
+    """
+    if mode == "isentropic":
+        return isentropic_pressure(m, V, p0, T0)
+    if mode == "isothermal":
+        return m * R_AIR * T0 / V
+    raise ValueError(f"pressure_of_mass: thermal mode must be 'isentropic' or 'isothermal', not {mode!r}")
+
+
+def mass_of_pressure(mode, p, V, p0, T0):
+    """Mass [kg] of a volume at pressure ``p`` [Pa]: the inverse of :func:`pressure_of_mass`.
+
+    - ``isentropic``: ``m = V rho_0 (P/P_0)^(1/gamma)``, ``rho_0 = P_0/(R T_0)``;
+    - ``isothermal`` (and ``adiabatic`` at ``T_0``): ``m = P V / (R T_0)``.
+
+    Parameters
+    ----------
+    mode : str
+        One of :data:`THERMAL_MODES`.
+    p : array
+        Absolute pressure [Pa], > 0.
+    V : array
+        Volume [m^3].
+    p0, T0 : array
+        Reference pressure [Pa] and temperature [K].
+
+    Returns
+    -------
+    m : array
+        [kg]
+
+    Examples
+    --------
+    >>> m = mass_of_pressure("isentropic", 5e5, 1e-3, 1e5, 293.15)
+    >>> round(pressure_of_mass("isentropic", m, 1e-3, 1e5, 293.15))
+    500000
+    """
+    if mode == "isentropic":
+        return V * (p0 / (R_AIR * T0)) * (p / p0) ** (1.0 / GAMMA)
+    if mode in THERMAL_MODES:
+        return p * V / (R_AIR * T0)
+    raise ValueError(f"thermal mode must be one of {THERMAL_MODES}, not {mode!r}")
 
 
 def speed_of_sound(T):
