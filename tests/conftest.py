@@ -56,6 +56,43 @@ def central_jacobian(asm, x, rel=1e-6):
     return J
 
 
+def mass_pressure_states(asm):
+    """``{state index: "component.p..."}`` of every volume whose state is its
+    mass with no pressure state beside it (isentropic volumes, isothermal
+    chambers and piston cavities: :func:`netsim.gas.mass_is_state`), keyed to
+    the name of the pressure it stands for (``m`` -> ``p``, ``m_x`` -> ``p_x``,
+    ``m3`` -> ``p3``)."""
+    out = {}
+    for j, name in enumerate(asm.state_names):
+        comp, s = name.split(".", 1)
+        if asm.state_units[j] == "kg" and s.startswith("m") and f"{comp}.p{s[1:]}" not in asm.state_index:
+            out[j] = f"{comp}.p{s[1:]}"
+    return out
+
+
+def set_pressure(asm, x, name, value):
+    """Give the volume pressure ``name`` ("comp.p", "comp.p_x", "comp.p3") the
+    value ``value`` [Pa] in the state vector ``x`` (in place): the state
+    itself, or the mass that gives that pressure at ``x``'s other states
+    (:meth:`netsim.Component.mass_for_pressure`)."""
+    if name in asm.state_index:
+        x[asm.state_index[name]] = value
+        return
+    comp, s = name.split(".", 1)
+    c = asm.network[comp]
+    own = {sp.name: x[asm.state_index[f"{comp}.{sp.name}"]] for sp in c.state_specs()}
+    mname, m = c.mass_for_pressure(s, value, own)
+    x[asm.state_index[f"{comp}.{mname}"]] = m
+
+
+def pressure_at(asm, x, name, u=None):
+    """The volume pressure ``name`` [Pa] at the state ``x``: the state, or the output variable."""
+    if name in asm.state_index:
+        return float(x[asm.state_index[name]])
+    _, out = asm.evaluate(x, asm.u0 if u is None else u, want_outputs=True, derivatives=False)
+    return float(out[name])
+
+
 # --- a summary per module at the end of a run (also under pytest-xdist) --------------------------
 
 

@@ -14,6 +14,9 @@ pressures and areas, so a per-instance parameter read from the wrong row
 shows).
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -24,6 +27,9 @@ from components.check_valve import CheckValve
 from components.line import Line
 from components.quick_release import QuickReleaseValve
 from components.solenoid_modulator import SolenoidModulator
+
+sys.path.insert(0, str(Path(__file__).parent))
+from conftest import mass_pressure_states, pressure_at, set_pressure  # noqa: E402
 
 CASES = [(thermal, turbulent, damping) for thermal in ("adiabatic", "isentropic", "isothermal") for turbulent in (True, False)
          for damping in ("mixed", "zero")]
@@ -83,20 +89,38 @@ def _random_point(asm, rng, sample):
     second sample puts the check and quick-release valves' pressure
     differences inside or next to their opening bands (crack / differential
     - 0.5 band .. + 1.5 band, either direction for the quick release)."""
-    x = asm.x0 * (1.0 + 0.2 * rng.standard_normal(asm.n_states))
-    x += 0.2 * asm.state_scale * rng.standard_normal(asm.n_states)
+    a = rng.standard_normal(asm.n_states)
+    x = asm.x0 * (1.0 + 0.2 * a)
+    b = rng.standard_normal(asm.n_states)
+    x += 0.2 * asm.state_scale * b
     idx = asm.state_index
+    # a volume whose state is its mass (netsim.gas.mass_is_state) gets the mass of a pressure drawn
+    # as the pressure states' (initial +-20 %, +-0.2 bar), a chamber's at its drawn stroke
+    masses = mass_pressure_states(asm)
+
+    def draw_pressure(j):
+        set_pressure(asm, x, masses[j], pressure_at(asm, asm.x0, masses[j]) * (1.0 + 0.2 * a[j]) + 0.2e5 * b[j])
+
+    for j in masses:
+        if not asm.state_names[j].startswith("ch"):
+            draw_pressure(j)
     for k in range(2):
         for s in ("s_supply", "s_exhaust"):
             x[idx[f"mod{k}.{s}"]] = rng.uniform(-0.2, 1.2)
         x[idx[f"ch{k}.x"]] = rng.uniform(-0.005, 0.08)
         x[idx[f"ch{k}.v"]] = rng.choice((1e-4, 0.05)) * rng.standard_normal()
+        if f"ch{k}.m" in idx and idx[f"ch{k}.m"] in masses:
+            draw_pressure(idx[f"ch{k}.m"])
         if sample % 2:
             cv = asm.network.components[f"check{k}"].params
-            x[idx[f"fv{k}.p2"]] = x[idx[f"tank_b{k}.p"]] + cv.crack_pressure + cv.band * rng.uniform(-0.5, 1.5)
+            # (the pressures of isentropic tanks and lines and of isothermal or isentropic chambers are
+            # outputs: their states are masses, netsim.gas.mass_is_state)
+            set_pressure(asm, x, f"fv{k}.p2", pressure_at(asm, x, f"tank_b{k}.p")
+                         + cv.crack_pressure + cv.band * rng.uniform(-0.5, 1.5))
             qr = asm.network.components[f"qr{k}"].params
             dp = (qr.apply_differential if rng.uniform() < 0.5 else -qr.release_differential)
-            x[idx[f"vv{k}.p2"]] = x[idx[f"ch{k}.p"]] + np.sign(dp) * (abs(dp) + qr.band * rng.uniform(-0.5, 1.5))
+            set_pressure(asm, x, f"vv{k}.p2", pressure_at(asm, x, f"ch{k}.p")
+                         + np.sign(dp) * (abs(dp) + qr.band * rng.uniform(-0.5, 1.5)))
     u = asm.u0.copy()
     for i, spec in enumerate(asm.input_specs):
         if spec.values is not None:

@@ -38,6 +38,7 @@ from components._compiled_valves import TRAILER_RELAY_MODULATOR
 from layouts import tractor_trailer, trailer
 
 sys.path.insert(0, str(Path(__file__).parent))
+from conftest import mass_pressure_states, set_pressure  # noqa: E402
 from test_compiled_valves import relay_piston_state  # noqa: E402
 
 P_ATM = 101325.0
@@ -97,11 +98,15 @@ def _random_state(asm, rng):
     """A random state and input of :func:`_network`'s assembly (module docstring)."""
     x = asm.x0.copy()
     comps = {c.name: c for g in asm.groups for c in g.components}
+    masses = mass_pressure_states(asm)
+    pending = {}  # the random pressures of the volumes whose state is the mass, set once the pistons are
     for i, name in enumerate(asm.state_names):
         comp, s = name.split(".")
         c = comps[comp]
-        if s.startswith("p"):
-            x[i] = rng.uniform(P_ATM, P_TANK) * (1.0 + 0.2 * rng.uniform(-1.0, 1.0))
+        if s.startswith("p") or i in masses:
+            pending[i] = rng.uniform(P_ATM, P_TANK) * (1.0 + 0.2 * rng.uniform(-1.0, 1.0))
+            if i not in masses:
+                x[i] = pending.pop(i)
         elif isinstance(c, TrailerRelayModulator):
             if s in ("x", "v"):
                 x[i] = relay_piston_state(rng, c.params, s)
@@ -109,11 +114,13 @@ def _random_state(asm, rng):
                 x[i] = rng.choice([0.0, 1.0, rng.uniform(-0.2, 1.2), rng.uniform(0.0, 1.0)])
     for i, name in enumerate(asm.state_names):  # adiabatic masses: temperatures 250 .. 400 K
         comp, s = name.split(".")
-        if s == "m" or s.startswith("m_"):
+        if (s == "m" or s.startswith("m_")) and i not in masses:
             cav = s[2:]
             pn = asm.state_index[f"{comp}.p_{cav}" if cav else f"{comp}.p"]
             V = _volume(comps[comp], cav, x[asm.state_index[f"{comp}.x"]] if f"{comp}.x" in asm.state_index else 0.0)
             x[i] = x[pn] * V / (R_AIR * rng.uniform(250.0, 400.0))
+    for i, value in pending.items():  # a mass that is the state (isentropic, isothermal swept): from its pressure
+        set_pressure(asm, x, masses[i], value)
     u = asm.u0.copy()
     for i, name in enumerate(asm.input_names):
         if name.endswith(".hold") or name.endswith(".exhaust"):

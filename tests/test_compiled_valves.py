@@ -23,6 +23,9 @@ every branch of the piecewise equations:
   and choked.
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -31,6 +34,9 @@ from components import Atmosphere, BrakeChamber, FootValve, Orifice, Reservoir, 
 from components._compiled import same_kernels
 from components._compiled_valves import _FOOT_NAMES, _RELAY_NAMES, FOOT_VALVE, RELAY_VALVE, TRAILER_RELAY_MODULATOR
 from components.relay_valve import RelayValve
+
+sys.path.insert(0, str(Path(__file__).parent))
+from conftest import mass_pressure_states, set_pressure  # noqa: E402
 
 P_ATM = 101325.0
 P_TANK = 951e3
@@ -98,21 +104,28 @@ def _random_state(asm, rng):
     x = asm.x0.copy()
     comps = {c.name: c for g in asm.groups for c in g.components}
     levels = {}
+    masses = mass_pressure_states(asm)
+    pending = {}  # the random pressures of the volumes whose state is the mass, set once the pistons are
     for i, name in enumerate(asm.state_names):
         comp, s = name.split(".")
-        if s.startswith("p"):  # every pressure: a random level, +-20 %
-            lvl = levels.setdefault((comp, s), rng.uniform(P_ATM, P_TANK))
-            x[i] = lvl * (1.0 + 0.2 * rng.uniform(-1.0, 1.0))
+        if s.startswith("p") or i in masses:  # every pressure: a random level, +-20 %
+            pname = masses.get(i, name).split(".")[1]
+            lvl = levels.setdefault((comp, pname), rng.uniform(P_ATM, P_TANK))
+            pending[i] = lvl * (1.0 + 0.2 * rng.uniform(-1.0, 1.0))
+            if i not in masses:
+                x[i] = pending.pop(i)
     for i, name in enumerate(asm.state_names):
         comp, s = name.split(".")
         c = comps[comp]
         if isinstance(c, RelayValve) and s in ("x", "v"):
             x[i] = relay_piston_state(rng, c.params, s)
-        if s == "m" or s.startswith("m_"):  # adiabatic cavity masses: the temperature between 250 and 400 K
+        if (s == "m" or s.startswith("m_")) and i not in masses:  # adiabatic cavity masses: T 250 .. 400 K
             cav = s[2:]
             pn = asm.state_index[f"{comp}.p_{cav}" if cav else f"{comp}.p"]
             V = _volume(c, cav, x[asm.state_index[f"{comp}.x"]] if f"{comp}.x" in asm.state_index else 0.0)
             x[i] = x[pn] * V / (287.05 * rng.uniform(250.0, 400.0))
+    for i, value in pending.items():  # a mass that is the state (isentropic, isothermal swept): from its pressure
+        set_pressure(asm, x, masses[i], value)
     u = asm.u0.copy()
     for i, name in enumerate(asm.input_names):
         if name.endswith("pedal"):
@@ -203,7 +216,7 @@ def test_foot_valve_pedal_sweep_matches():
     rng = np.random.default_rng(611)
     x, u = _random_state(asm, rng)
     ip = [asm.input_index[n] for n in asm.input_names if n.endswith("pedal")]
-    jp = asm.state_index["fv_isentropic_0.p_primary"]
+    jp = asm.state_index["fv_isentropic_0.m_primary"]  # isentropic: the cavity's mass is its state
     rates = []
     for pedal in np.linspace(0.0, 1.0, 51):
         u[ip] = pedal
