@@ -48,7 +48,8 @@ def test_defaults_and_thermal_modes():
     net.add(Atmosphere("atm"))
     for mode in ("isothermal", "isentropic", "adiabatic"):
         net.connect(f"o_{mode}.b", "atm.port")
-    assert net.state_names == ("t_isothermal.p", "t_isentropic.p", "t_adiabatic.p", "t_adiabatic.m")
+    # the isentropic tank's state is its mass (its pressure an output: netsim.gas.mass_is_state)
+    assert net.state_names == ("t_isothermal.p", "t_isentropic.m", "t_adiabatic.p", "t_adiabatic.m")
     res = net.simulate(t_end=0.5, output_step=0.01)
     # outflow only: isentropic and adiabatic agree exactly (physics.md sec. 4)
     assert np.allclose(res["t_isentropic.p"], res["t_adiabatic.p"], rtol=1e-5)

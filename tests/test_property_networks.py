@@ -9,21 +9,25 @@ exchanges air only between its own volumes, so whatever the parameters:
   line's flow stops as its source empties; a lowpass line never pumps
   against the pressure difference);
 * the total mass of air (volumes plus the air inside lumped lines) is
-  constant. With every volume adiabatic (mass is a state) or an isothermal
-  tank (m = p V / (R T), V and T fixed) the mass is a linear function of the
-  states, so the integrator keeps it to round-off: relative drift below 1e-9.
-  An isentropic volume's mass (p^(1/gamma)) and an isothermal chamber's
-  (p V(x) / (R T)) are not linear in the states; their drift is bounded by
-  the integration tolerance instead (rtol = 1e-6 here: below 1e-4).
+  constant to round-off, relative drift below 1e-9, in every thermal model:
+  the mass is a linear function of the states everywhere. An adiabatic
+  volume carries its mass as a state; an isothermal tank's is p V / (R T)
+  with V and T fixed; an isentropic volume (whose mass V rho0 (p/p0)^(1/gamma)
+  is not linear in p) and an isothermal chamber or piston cavity (p V(x) / (R T))
+  carry their mass ``m`` as the state instead of p (netsim.gas.mass_is_state).
+  dm/dt of every volume is the sum of its port flows and each flow element
+  takes from one node what it gives to another, so every linear
+  multistep / Runge-Kutta / Rosenbrock step changes sum(m) by a sum of
+  terms that cancel: a linear invariant of the right-hand side is kept by
+  the integrator to round-off.
 
 Valve networks (:func:`valve_networks`) add the valves that need a supply
 and an exhaust: relay valves, quick-release valves, a foot valve driven by
 a pedal input, and modulators (two-path, solenoid, averaged) driven by their
 commands, fed from a supply tank and exhausting into an atmosphere tank
 (large finite reservoirs, so the whole network stays closed and its mass,
-now including the relay and foot valves' cavities, is conserved as above;
-an isothermal relay valve's cavities, swept by its piston, count as an
-isothermal chamber),
+now including the relay and foot valves' cavities, is conserved as above,
+to round-off),
 or into an ``Atmosphere`` boundary (then positivity and finiteness only).
 They run on the numpy kernels (``compiled = False``): every random
 combination of component types and options would otherwise compile its own
@@ -104,7 +108,8 @@ def closed_networks(draw):
 
 def cavity_mass(c, res):
     """Air in a relay or foot valve's cavities: ``m_<cavity>`` when adiabatic,
-    else p V / (R T) with the relay valve's volumes swept by its piston
+    or when the mass is the state (isentropic, an isothermal cavity swept by
+    the piston), else p V / (R T) with the relay valve's volumes swept by its piston
     (``V = V0 + sign A_p x``, :meth:`RelayValve.cavities`)."""
     q = c.params
     if isinstance(c, RelayValve):
@@ -113,7 +118,7 @@ def cavity_mass(c, res):
         cavs = [(n, getattr(q, vol)) for n, vol, _ in c._CAV]
     m = 0.0
     for n, V in cavs:
-        if q.thermal == "adiabatic":
+        if f"{c.name}.m_{n}" in res.names:
             m = m + res[f"{c.name}.m_{n}"]
         else:
             m = m + res[f"{c.name}.p_{n}"] * V / (R_AIR * res[f"{c.name}.T_{n}"])
@@ -222,7 +227,7 @@ def valve_networks(draw, t_end=0.15):
             used.add(t)
             rv = name("rv")
             net.add(RelayValve(rv, thermal=t))
-            if t == "isothermal":  # p V(x) / (R T): not linear in the states, as an isothermal chamber
+            if t == "isothermal":  # swept cavities: their masses are the states, as an isothermal chamber's
                 used.add("isothermal chamber")
             pilot = name("f")
             net.add(Orifice(pilot, area=draw(st.floats(2e-6, 2e-5))))
@@ -276,8 +281,7 @@ def test_random_closed_networks_stay_physical_and_conserve_mass(case):
             assert states[:, j].min() > 0.0, (name, states[:, j].min())
     m = total_mass(net, res)
     drift = np.max(np.abs(m - m[0])) / m[0]
-    exact = not used & {"isentropic", "isothermal chamber"}
-    assert drift < (1e-9 if exact else 1e-4), (drift, used, net.to_dict())
+    assert drift < 1e-9, (drift, used, net.to_dict())
 
 
 @settings(max_examples=EXAMPLES, deadline=None, derandomize=os.environ.get("NETSIM_HYPOTHESIS_RANDOM") is None, database=None,
@@ -302,8 +306,7 @@ def test_random_valve_networks_stay_physical_and_conserve_mass(case):
     if closed:
         m = total_mass(net, res)
         drift = np.max(np.abs(m - m[0])) / m[0]
-        exact = not used & {"isentropic", "isothermal chamber"}
-        assert drift < (1e-9 if exact else 1e-4), (drift, used, net.to_dict(), inputs)
+        assert drift < 1e-9, (drift, used, net.to_dict(), inputs)
 
 
 METHODS = ["CVODE", "BDF", "Radau", "LSODA", "NDF", "Rosenbrock23"]

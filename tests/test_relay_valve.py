@@ -231,10 +231,13 @@ def test_two_valves_share_one_kernel():
 
 @pytest.mark.parametrize("thermal", ["isothermal", "adiabatic"])
 def test_thermal_options(thermal):
-    """The other thermal models run and lap the same way (adiabatic adds mass states)."""
+    """The other thermal models run and lap the same way (adiabatic adds mass
+    states; the isothermal cavities, swept by the piston, carry their masses
+    instead of their pressures, which are then outputs)."""
     net = rig(load=1.5e-3, thermal=thermal)
     res = net.simulate(t_end=0.5, inputs={"ctl_rv.pressure": P_ATM + 500e3})
-    assert ("rv.m_delivery" in net.state_names) == (thermal == "adiabatic")
+    assert "rv.m_delivery" in net.state_names
+    assert ("rv.p_delivery" in net.state_names) == (thermal == "adiabatic")
     dp = res.final("rv.p_control") - res.final("rv.p_delivery")
     assert OPEN_EX < dp < OPEN_IN
 
