@@ -17,6 +17,12 @@ function                           what
                                    p V / (m R), floored as the package does)
 :func:`pressure_rate`              dp/dt of a volume by thermal mode (gas
                                    balance with moving walls, ``dV/dt``)
+:func:`mass_pressure`              p of a volume whose state is its mass
+                                   (1 isentropic p0 (m/(V rho0))^gamma,
+                                   0 isothermal m R T0 / V): the package's
+                                   choice where m is not linear in p, so
+                                   that closed networks keep their mass to
+                                   round-off (physics.md sec. 4)
 :func:`stop_force`                 penalty force of hard stops at ``lo`` and
                                    ``hi`` (stiffness, damping; only pushing)
 :func:`karnopp_friction`           Karnopp stick-slip Coulomb friction force
@@ -43,7 +49,8 @@ from ._fast import _seat_flow as orifice_flow
 from ._fast import _smooth_opening as smooth_opening
 from ._fast import _stop as stop_force
 from ._fast import _temperature as gas_temperature
+from ._fast import mass_pressure_scalar as mass_pressure
 from ._spec import MODES as THERMAL_MODES
 
 __all__ = ["orifice_flow", "orifice_mass_flow", "isentropic_temperature", "gas_temperature", "pressure_rate",
-           "stop_force", "karnopp_friction", "seat_area", "smooth_opening", "jobson_contraction", "THERMAL_MODES"]
+           "mass_pressure", "stop_force", "karnopp_friction", "seat_area", "smooth_opening", "jobson_contraction", "THERMAL_MODES"]
