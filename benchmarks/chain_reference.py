@@ -1,7 +1,7 @@
 """Hand-coded reference for the chain benchmark (issue 6, target 1).
 
 Exactly the circuit of ``benchmarks/chain.py`` (tank -> N orifice/volume pairs
--> orifice -> Type 30 chamber, isentropic volumes) written as ONE compiled
+-> orifice -> Type 30 chamber, isentropic volumes, their masses the states) written as ONE compiled
 right-hand side (numba ``njit``) with the same equations as the netsim
 components (orifice law with the laminar band and the blended upstream
 temperature, the chamber's spring, brake load, push-only stops and Karnopp
@@ -71,26 +71,36 @@ def _flow(p1, T1, p2, T2, cda, b):
 
 
 @numba.njit(cache=True)
+def _pressure(m, V, p0, T0):
+    """Isentropic pressure of mass m in V: p0 (m R T0 / (V p0))^gamma (odd below 0)."""
+    r = m * (R_AIR * T0) / (V * p0)
+    return p0 * r ** GAMMA if r >= 0.0 else -p0 * (-r) ** GAMMA
+
+
+@numba.njit(cache=True)
 def rhs(y, yp, V, p0, T0, cda, b, ch):
-    """Chain right-hand side: y = [p_tank, p_v0..p_v{N-1}, p_ch, x, v]."""
+    """Chain right-hand side: y = [m_tank, m_v0..m_v{N-1}, m_ch, x, v] (the
+    isentropic volumes' states are their masses, as netsim's: physics.md sec. 4)."""
     nv = V.size  # tank + N volumes
-    # temperatures of the isentropic volumes
+    (area, vd, stroke, mass, ks, f0, visc, mu_c, xc, kl, kstop, vstick, tstick, patm, pch0, Tch0, cstop) = ch
+    x, v = y[nv + 1], y[nv + 2]
+    Vc = vd + area * x
+    # pressures and temperatures of the isentropic volumes
+    P = np.empty(nv + 1)
     T = np.empty(nv + 1)
     for i in range(nv):
-        T[i] = T0[i] * (max(y[i], 1.0) / p0[i]) ** _KE
-    (area, vd, stroke, mass, ks, f0, visc, mu_c, xc, kl, kstop, vstick, tstick, patm, pch0, Tch0, cstop) = ch
-    pc, x, v = y[nv], y[nv + 1], y[nv + 2]
-    T[nv] = Tch0 * (max(pc, 1.0) / pch0) ** _KE
-    P = y[: nv + 1]
+        P[i] = _pressure(y[i], V[i], p0[i], T0[i])
+        T[i] = T0[i] * (max(P[i], 1.0) / p0[i]) ** _KE
+    P[nv] = _pressure(y[nv], Vc, pch0, Tch0)
+    T[nv] = Tch0 * (max(P[nv], 1.0) / pch0) ** _KE
+    pc = P[nv]
     # orifice flows k: node k -> node k+1 (the last one into the chamber)
     m = np.empty(nv)
     for k in range(nv):
         m[k] = _flow(P[k], T[k], P[k + 1], T[k + 1], cda, b)
     for i in range(nv):
-        inflow = (m[i - 1] if i > 0 else 0.0) - m[i]
-        yp[i] = GAMMA * R_AIR * T[i] * inflow / V[i]
-    Vc = vd + area * x
-    yp[nv] = GAMMA * (R_AIR * T[nv] * m[nv - 1] - pc * area * v) / Vc
+        yp[i] = (m[i - 1] if i > 0 else 0.0) - m[i]
+    yp[nv] = m[nv - 1]
     F = area * (pc - patm) - f0 - ks * x - kl * max(x - xc, 0.0)
     if x < 0.0:
         F += max(-kstop * x - cstop * v, 0.0)
@@ -123,8 +133,8 @@ def reference(n: int, t_end: float = 1.0, rtol: float = 1e-6, atol: float = 1e-6
     cda = 0.8 * 20e-6
     # the same initial state and tolerances as netsim (its vector order is the same)
     y0 = asm.x0.copy()
-    assert asm.state_names[: n + 1] == tuple(["tank.p"] + [f"v{k}.p" for k in range(n)])
-    assert asm.state_names[n + 1:] == ("chamber.p", "chamber.x", "chamber.v")
+    assert asm.state_names[: n + 1] == tuple(["tank.m"] + [f"v{k}.m" for k in range(n)])
+    assert asm.state_names[n + 1:] == ("chamber.m", "chamber.x", "chamber.v")
     atol_vec = atol * asm.state_scale
     calls = [0]
 
@@ -164,9 +174,15 @@ def main(argv=None):
     sol_t, _ = reference(args.n, rtol=1e-10, atol=1e-10)
     res_t = net.simulate(t_end=1.0, output_step=1e-3, rtol=1e-10, atol=1e-10)
     y_ref = np.asarray(sol_t.y)[-1]
-    y_ns = res_t.states[-1]
-    p_idx = [i for i, nme in enumerate(net.state_names) if nme.endswith(".p")]
-    rel = float(np.max(np.abs(y_ns[p_idx] - y_ref[p_idx]) / np.abs(y_ref[p_idx])))
+    comps = net.components
+    vols = [comps["tank"]] + [comps[f"v{k}"] for k in range(args.n)]
+    q = comps["chamber"].params
+    p_ref = np.array([_pressure(y_ref[i], c.params.volume, c.params.pressure, c.params.temperature)
+                      for i, c in enumerate(vols)]
+                     + [_pressure(y_ref[args.n + 1], q.dead_volume + q.area * y_ref[args.n + 2], q.pressure,
+                                  q.temperature)])
+    p_ns = np.array([res_t.final(f"{c.name}.p") for c in vols] + [res_t.final("chamber.p")])
+    rel = float(np.max(np.abs(p_ns - p_ref) / np.abs(p_ref)))
     row = {"n": args.n, "reference_wall_per_sim_s": ref_wall, "reference_rhs_calls": calls,
            "netsim_wall_per_sim_s": ns_wall, "netsim_rhs_calls": int(res.stats["nfev"]),
            "ratio": ns_wall / ref_wall, "max_rel_diff_final_pressures": rel}

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import R_AIR, isentropic_temperature, mass_of_pressure, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, mass_of_pressure, pressure_of_mass, volume_pressure_rate
 from netsim.units import INCH, PSI
 
 from ._fast import chamber_acceleration
@@ -224,6 +224,15 @@ class BrakeChamber(WallHeat, Component):
             return None
         V = p.dead_volume + p.area * states["x"]
         return "m", float(mass_of_pressure(p.thermal, pressure, V, p.pressure, p.temperature))
+
+    def pressure_of_mass_state(self, name, states):
+        """The pressure [Pa] of the isentropic or isothermal chamber at ``states["m"]``
+        and stroke ``states["x"]`` (else None)."""
+        p = self.params
+        if name != "p" or p.thermal == "adiabatic":
+            return None
+        V = p.dead_volume + p.area * states["x"]
+        return float(pressure_of_mass(p.thermal, states["m"], V, p.pressure, p.temperature))
 
     # ------------------------------------------------------------- kernels
     @classmethod

@@ -46,7 +46,8 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, mass_of_pressure, orifice_flow)
+from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, mass_of_pressure, orifice_flow,
+                        pressure_of_mass)
 
 from ._fast import line_end_enthalpy_v, line_rates
 from ._piston import cavity_pressure, cavity_temperature
@@ -441,6 +442,17 @@ class Line(Component):
             return None
         V = self.node_volumes()[i]
         return f"m{i}", float(mass_of_pressure("isentropic", pressure, V, p.pressure, p.temperature))
+
+    def pressure_of_mass_state(self, name, states):
+        """The pressure [Pa] of node i (``name`` ``"p{i}"``) of an isentropic lumped line at its mass (else None)."""
+        p = self.params
+        if p.model != "lumped" or p.thermal != "isentropic" or not name.startswith("p") or not name[1:].isdigit():
+            return None
+        i = int(name[1:])
+        if i >= self._n:
+            return None
+        return float(pressure_of_mass("isentropic", states[f"m{i}"], self.node_volumes()[i], p.pressure,
+                                      p.temperature))
 
     # ------------------------------------------------------------ Jacobian structure
     def _n_node_states(self) -> int:

@@ -8,7 +8,7 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import GAMMA, R_AIR, isentropic_temperature, mass_of_pressure, volume_pressure_rate
+from netsim.gas import GAMMA, R_AIR, isentropic_temperature, mass_of_pressure, pressure_of_mass, volume_pressure_rate
 
 from ._piston import cavity_pressure, per_evaluation
 
@@ -160,6 +160,13 @@ class Reservoir(WallHeat, Component):
         if name != "p" or p.thermal != "isentropic":
             return None
         return "m", float(mass_of_pressure("isentropic", pressure, p.volume, p.pressure, p.temperature))
+
+    def pressure_of_mass_state(self, name, states):
+        """The isentropic tank's pressure [Pa] at ``states["m"]`` (else None)."""
+        p = self.params
+        if name != "p" or p.thermal != "isentropic":
+            return None
+        return float(pressure_of_mass("isentropic", states["m"], p.volume, p.pressure, p.temperature))
 
     def initial_state(self):
         p = self.params

@@ -850,6 +850,26 @@ class Assembly:
         x[j] = mass
         given.add(j)
 
+    def mass_state_pressures(self):
+        """``[(j, component, pressure name)]`` of every state that is the mass
+        of a volume standing for its pressure (an isentropic volume, an
+        isothermal chamber or piston cavity: :func:`netsim.gas.mass_is_state`;
+        :meth:`~netsim.Component.mass_for_pressure`)."""
+        out = []
+        for g in self.groups:
+            for i, c in enumerate(g.components):
+                own = dict(c.initial_state())
+                for k, s in enumerate(c.state_specs()):
+                    if s.unit != "kg" or not s.name.startswith("m"):
+                        continue
+                    pname = "p" + s.name[1:]
+                    if f"{c.name}.{pname}" in self.state_index:
+                        continue  # an adiabatic volume: p and m both states
+                    hit = c.mass_for_pressure(pname, 1e5, own)
+                    if hit is not None and hit[0] == s.name:
+                        out.append((g.offset + k * g.n + i, c, pname))
+        return out
+
     def _mass_pairs(self):
         """``(component, j_p, j_m)`` for every pressure state with a mass state
         of the same volume in the same component (``p``/``m``, ``p_x``/``m_x``,

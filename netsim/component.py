@@ -432,6 +432,12 @@ class Component:
         (:func:`netsim.gas.mass_is_state`)."""
         return None
 
+    def pressure_of_mass_state(self, name: str, states: dict) -> float | None:
+        """The inverse of :meth:`mass_for_pressure`: the absolute pressure [Pa]
+        ``name`` of a volume whose state is its mass, at the component's states
+        ``states`` (by name); None if ``name`` is no such pressure."""
+        return None
+
     def port_specs(self) -> tuple[PortSpec, ...]:
         """The ports of this instance (may depend on options, e.g. a line's end kinds)."""
         return self.ports

@@ -541,8 +541,10 @@ def mass_of_pressure(mode, p, V, p0, T0):
     >>> round(pressure_of_mass("isentropic", m, 1e-3, 1e5, 293.15))
     500000
     """
-    if mode == "isentropic":
-        return V * (p0 / (R_AIR * T0)) * (p / p0) ** (1.0 / GAMMA)
+    if mode == "isentropic":  # (odd in p: -m(-p) for the negative trial pressures of a root finder)
+        r = np.asarray(p, float) / p0
+        m = V * (p0 / (R_AIR * T0)) * np.sign(r) * np.abs(r) ** (1.0 / GAMMA)
+        return m if np.ndim(m) else float(m)
     if mode in THERMAL_MODES:
         return p * V / (R_AIR * T0)
     raise ValueError(f"thermal mode must be one of {THERMAL_MODES}, not {mode!r}")

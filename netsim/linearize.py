@@ -230,11 +230,17 @@ def _solve(network, asm, inputs, u, x0, tol, max_time):
     from scipy.optimize import root
 
     scale = asm.state_scale
+    to_y, to_x, yscale, rates_y = _pressure_coordinates(asm)
 
-    def resid(z):
+    def resid(z):  # z: the scaled solver coordinates (pressures in place of the masses that stand for them)
         with np.errstate(all="ignore"):
-            r = asm.evaluate(z * scale, u) / scale
+            x = to_x(z * yscale)
+            r = rates_y(x, asm.evaluate(x, u)) / yscale
         return np.where(np.isfinite(r), r, 1e12)
+
+    def rx(x):
+        """The largest scaled residual at the state ``x``."""
+        return float(np.max(np.abs(resid(to_y(x) / yscale))))
 
     pattern = asm.jac_sparsity  # the structural pattern, links included
 
@@ -252,26 +258,29 @@ def _solve(network, asm, inputs, u, x0, tol, max_time):
         # and Levenberg-Marquardt wander along it (the bobtail on the apply branch: a cavity's
         # mass moved 300-fold, another's went negative). Candidates that leave the guess's
         # physical range are refused.
-        zg, rg = _min_norm_newton(resid, x / scale, pattern, tol)
-        if admissible(zg * scale, x):
-            return zg * scale, rg, "converged (minimum-norm Gauss-Newton)"
-        return x, float(np.max(np.abs(resid(x / scale)))), "no admissible Newton solution from this guess"
+        zg, rg = _min_norm_newton(resid, to_y(x) / yscale, pattern, tol)
+        xg = to_x(zg * yscale)
+        if admissible(xg, x):
+            return xg, rg, "converged (minimum-norm Gauss-Newton)"
+        return x, rx(x), "no admissible Newton solution from this guess"
 
     def polish(x, r, msg):
         """Powell's hybrid method, then Levenberg-Marquardt, from the best point so far."""
-        sol = root(resid, x / scale, method="hybr", options={"xtol": 1e-13, "maxfev": 200 * (asm.n_states + 1)})
+        sol = root(resid, to_y(x) / yscale, method="hybr", options={"xtol": 1e-13, "maxfev": 200 * (asm.n_states + 1)})
         r_h = float(np.max(np.abs(resid(sol.x))))
-        if r_h < r and admissible(sol.x * scale, x):
-            x, r, msg = sol.x * scale, r_h, sol.message
+        xh = to_x(sol.x * yscale)
+        if r_h < r and admissible(xh, x):
+            x, r, msg = xh, r_h, sol.message
         if r > tol:
-            lm = root(resid, x / scale, method="lm",
+            lm = root(resid, to_y(x) / yscale, method="lm",
                       options={"xtol": 1e-14, "ftol": 1e-14, "maxiter": 100 * (asm.n_states + 1)})
             r_lm = float(np.max(np.abs(resid(lm.x))))
-            if r_lm < r and admissible(lm.x * scale, x):
-                x, r, msg = lm.x * scale, r_lm, lm.message
+            xl = to_x(lm.x * yscale)
+            if r_lm < r and admissible(xl, x):
+                x, r, msg = xl, r_lm, lm.message
         return x, r, msg
 
-    x, r, msg = polish(x0, float(np.max(np.abs(resid(x0 / scale)))), "no admissible Newton solution from the guess")
+    x, r, msg = polish(x0, rx(x0), "no admissible Newton solution from the guess")
     if r > tol:
         # pseudo-transient continuation from the guess, Gauss-Newton from each continued state
         xt = x0.copy()
@@ -284,8 +293,7 @@ def _solve(network, asm, inputs, u, x0, tol, max_time):
                 xt = res.states[-1]
             except SolverError:
                 break
-            xn, rn, mn = polish(xt, float(np.max(np.abs(resid(xt / scale)))),
-                                "no admissible Newton solution from this guess")
+            xn, rn, mn = polish(xt, rx(xt), "no admissible Newton solution from this guess")
             if rn > tol:
                 xg, rg, mg = newton(xt)
                 if rg < rn:
@@ -298,6 +306,72 @@ def _solve(network, asm, inputs, u, x0, tol, max_time):
     if r <= tol and str(msg).startswith("no admissible"):
         msg = "converged"
     return x, r, msg
+
+
+def _pressure_coordinates(asm):
+    """``(to_y, to_x, yscale)``: the coordinates the operating-point solver
+    works in. A volume whose state is its mass (an isentropic volume, an
+    isothermal chamber or piston cavity: :func:`netsim.gas.mass_is_state`)
+    is solved for in its pressure (scale 1e5 Pa) instead, so that the Newton
+    steps are those of the pressure formulation: on a continuum of
+    equilibria (a piston held by static friction anywhere in its band) a
+    step at fixed mass moves the pressure with the stroke and lands at
+    another point of the continuum than the same step at fixed pressure
+    does, which a linearization at a friction kink is sensitive to. The
+    root (the equilibrium) is the same in both coordinates. Identity when
+    the network has no such volume. ``rates_y(x, dx)`` turns the rates
+    ``dx`` at ``x`` into the solver's residual rows: dp/dt = sum_k dp/ds_k
+    ds_k/dt over the component's states s_k the pressure depends on (central
+    differences of the pressure function), so the residual is the pressure
+    formulation's too (the same roots: a nonsingular combination of the
+    rates)."""
+    items = asm.mass_state_pressures()
+    scale = asm.state_scale
+    if not items:
+        return (lambda x: x), (lambda y: y), scale, (lambda x, dx: dx)
+    yscale = scale.copy()
+    idx = asm.state_index
+    owned = []
+    x0 = asm.x0
+    for j, c, pname in items:
+        yscale[j] = 1e5
+        own = [(s.name, idx[f"{c.name}.{s.name}"]) for s in c.state_specs()]
+        base = {s: x0[k] for s, k in own}
+        p0 = c.pressure_of_mass_state(pname, base)
+        deps = []
+        for s, k in own:  # the states the pressure depends on (the mass; a stroke)
+            h = 1e-6 * max(abs(x0[k]), scale[k])
+            if c.pressure_of_mass_state(pname, {**base, s: x0[k] + h}) != p0:
+                deps.append((s, k))
+        owned.append((j, c, pname, own, deps))
+
+    def to_y(x):
+        y = np.array(x, dtype=float)
+        for j, c, pname, own, _ in owned:
+            y[j] = c.pressure_of_mass_state(pname, {s: x[k] for s, k in own})
+        return y
+
+    def to_x(y):
+        x = np.array(y, dtype=float)
+        for j, c, pname, own, _ in owned:
+            with np.errstate(all="ignore"):
+                x[j] = c.mass_for_pressure(pname, y[j], {s: x[k] for s, k in own})[1]
+        return x
+
+    def rates_y(x, dx):
+        out = np.array(dx, dtype=float)
+        for j, c, pname, own, deps in owned:
+            st = {s: x[k] for s, k in own}
+            rate = 0.0
+            for s, k in deps:
+                h = 1e-6 * max(abs(x[k]), scale[k])
+                dp = (c.pressure_of_mass_state(pname, {**st, s: x[k] + h})
+                      - c.pressure_of_mass_state(pname, {**st, s: x[k] - h})) / (2.0 * h)
+                rate += dp * dx[k]
+            out[j] = rate
+        return out
+
+    return to_y, to_x, yscale, rates_y
 
 
 def _norm(r):
