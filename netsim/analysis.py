@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 __all__ = ["bode", "meaningful_band", "margins", "reduce", "Reduction", "dominant_poles", "bandwidth", "dc_gain", "scaled"]
@@ -168,6 +170,13 @@ def margins(loop, path=None, title=None):
         loop = control.ss2tf(loop) if loop.nstates <= _TF_MAX_STATES else \
             control.frd(loop, np.logspace(-4, 6, 20000), name=loop.name or "loop")
     gm, pm, sm, wpc, wgc, wms = control.stability_margins(loop)
+    if np.isfinite(wpc) and wpc <= 0.0:
+        # a phase crossover at exactly 0 rad/s is round-off (the phase of a real loop at 0 is a
+        # multiple of 90 deg; with an integrator |L(0)| is infinite): the gain margin of the
+        # crossovers above 0, or none
+        gms, _, _, wpcs, _, _ = control.stability_margins(loop, returnall=True)
+        keep = [(float(g), float(w)) for g, w in zip(np.atleast_1d(gms), np.atleast_1d(wpcs)) if w > 0.0]
+        gm, wpc = min(keep, key=lambda gw: abs(math.log(gw[0]))) if keep else (math.inf, math.nan)
     out = {"gain_margin": float(gm), "phase_margin": float(pm), "stability_margin": float(sm),
            "phase_crossover": float(wpc), "gain_crossover": float(wgc)}
     if path is not None:
