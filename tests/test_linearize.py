@@ -241,3 +241,26 @@ def test_min_norm_newton_lands_on_the_nearest_member_of_a_continuum():
     z, r = _min_norm_newton(fun, np.array([3.0, 0.0, 3.0]), pattern, tol=1e-12)
     assert r <= 1e-12
     assert z == pytest.approx([2.5, -0.5, 2.0], abs=1e-6)
+
+
+def test_margins_ignore_a_round_off_phase_crossover_at_zero(monkeypatch):
+    """A phase crossover that python-control reports at exactly 0 rad/s (round-off
+    in the phase of a loop with an integrator: |L(0)| is infinite, the gain
+    margin it gives ~1e-16) is dropped: the gain margin is that of the
+    crossovers above 0, or inf (phase crossover nan) when there are none."""
+    from netsim import analysis
+
+    real = ct.stability_margins
+    L = ct.tf([2.0, 3.0], [1.0, 1.0, 0.0])  # PI on a first-order lag: no phase crossover
+
+    def spurious(sys, returnall=False, **kw):
+        if returnall:
+            gm, pm, sm, wpc, wgc, wms = real(sys, returnall=True, **kw)
+            return np.append([1.2e-16], gm), pm, sm, np.append([0.0], wpc), wgc, wms
+        _, pm, sm, _, wgc, wms = real(sys, **kw)
+        return 1.2e-16, pm, sm, 0.0, wgc, wms
+
+    monkeypatch.setattr(ct, "stability_margins", spurious)
+    m = analysis.margins(L)
+    assert m["gain_margin"] == np.inf and np.isnan(m["phase_crossover"])
+    assert m["phase_margin"] > 0.0
