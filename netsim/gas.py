@@ -400,7 +400,7 @@ def isentropic_pressure(m, V, p0, T0):
     Examples
     --------
     >>> round(float(isentropic_pressure(2 * 1e-3 * 101325.0 / (R_AIR * 293.15), 1e-3, 101325.0, 293.15)))
-    267389
+    267398
     """
     p = _fast.isentropic_pressure(m, V, p0, T0)
     return p if np.ndim(p) else float(p)
@@ -439,7 +439,7 @@ def isentropic_pressure_reference(m, V, p0, T0):
     Twice the reference density: 2^1.4 = 2.639 times the reference pressure:
 
     >>> round(float(isentropic_pressure_reference(2 * 1e-3 * 101325.0 / (R_AIR * 293.15), 1e-3, 101325.0, 293.15)))
-    267389
+    267398
     """
     r = np.asarray(m, float) * (R_AIR * np.asarray(T0, float)) / (np.asarray(V, float) * np.asarray(p0, float))
     p = np.sign(r) * np.asarray(p0, float) * np.abs(r) ** GAMMA
@@ -504,7 +504,7 @@ def pressure_of_mass(mode, m, V, p0, T0):
     Examples
     --------
     >>> round(pressure_of_mass("isothermal", 1.2e-3, 1e-3, 1e5, 293.15))
-    100980
+    100978
     """
     if mode == "isentropic":
         return isentropic_pressure(m, V, p0, T0)

@@ -196,8 +196,12 @@ def test_bode_and_margins(tmp_path):
     assert resp.magnitude.squeeze()[0] == pytest.approx(abs(float(ct.dcgain(lin))), rel=1e-2)
     loop = lin * ct.tf([2e-6, 1e-6], [1, 0])  # PI on the opening [1/Pa]
     m = analysis.margins(loop, path=tmp_path / "m.png")
-    gm, pm, *_ = ct.stability_margins(loop)
-    assert m["phase_margin"] == pytest.approx(pm) and m["gain_margin"] == pytest.approx(gm)
+    gm, pm, _, wpc, *_ = ct.stability_margins(loop)
+    assert m["phase_margin"] == pytest.approx(pm)
+    if wpc > 0.0:
+        assert m["gain_margin"] == pytest.approx(gm)
+    else:  # python-control's round-off phase crossover at 0 rad/s (gm ~1e-14): dropped, no real crossover
+        assert gm < 1e-6 and m["gain_margin"] == np.inf and np.isnan(m["phase_crossover"])
     assert m["phase_margin"] > 30
 
 
