@@ -309,7 +309,7 @@ def _solve(network, asm, inputs, u, x0, tol, max_time):
 
 
 def _pressure_coordinates(asm):
-    """``(to_y, to_x, yscale)``: the coordinates the operating-point solver
+    """``(to_y, to_x, yscale, rates_y)``: the coordinates the operating-point solver
     works in. A volume whose state is its mass (an isentropic volume, an
     isothermal chamber or piston cavity: :func:`netsim.gas.mass_is_state`)
     is solved for in its pressure (scale 1e5 Pa) instead, so that the Newton
