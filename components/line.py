@@ -430,27 +430,32 @@ class Line(Component):
             v += tuple(VariableSpec(f"p{i}", "Pa", f"pressure of node {i}") for i in range(self._n))
         return v
 
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m{i}", mass)`` giving node i of an isentropic lumped line the
-        absolute pressure ``pressure`` [Pa] (an initial override of
-        ``"line.p{i}"``), else None."""
+    def _mass_node(self, name):
+        """The node index i of ``name`` ``"p{i}"`` if that node of this line has its mass as its state
+        (an isentropic lumped line), else None."""
         p = self.params
         if p.model != "lumped" or p.thermal != "isentropic" or not name.startswith("p") or not name[1:].isdigit():
             return None
         i = int(name[1:])
-        if i >= self._n:
+        return i if i < self._n else None
+
+    def mass_for_pressure(self, name, pressure, states):
+        """``("m{i}", mass)`` giving node i of an isentropic lumped line the
+        absolute pressure ``pressure`` [Pa] (an initial override of
+        ``"line.p{i}"``), else None."""
+        i = self._mass_node(name)
+        if i is None:
             return None
+        p = self.params
         V = self.node_volumes()[i]
         return f"m{i}", float(mass_of_pressure("isentropic", pressure, V, p.pressure, p.temperature))
 
     def pressure_of_mass_state(self, name, states):
         """The pressure [Pa] of node i (``name`` ``"p{i}"``) of an isentropic lumped line at its mass (else None)."""
+        i = self._mass_node(name)
+        if i is None:
+            return None
         p = self.params
-        if p.model != "lumped" or p.thermal != "isentropic" or not name.startswith("p") or not name[1:].isdigit():
-            return None
-        i = int(name[1:])
-        if i >= self._n:
-            return None
         return float(pressure_of_mass("isentropic", states[f"m{i}"], self.node_volumes()[i], p.pressure,
                                       p.temperature))
 

@@ -213,19 +213,21 @@ def test_bad_signal_definitions():
         netsim.signals.Pulses(period=0.01, width=0.02)
 
 
+class Bad(netsim.Component):
+    """y' = -y while y >= 0.9, a non-finite derivative below (the solver-failure tests)."""
+
+    states = (netsim.StateSpec("y", "-", "decaying value", scale=1.0),)
+
+    def initial_state(self):
+        return {"y": 1.0}
+
+    @classmethod
+    def derivatives(cls, g, x, u, P, T, m, H):
+        return {"y": np.where(x["y"] < 0.9, np.nan, -x["y"])}
+
+
 def test_solver_failure_names_time_and_state():
     """A model whose derivative turns NaN at t = 0.05 s: the error says when and which state."""
-
-    class Bad(netsim.Component):
-        states = (netsim.StateSpec("y", "-", "decaying value", scale=1.0),)
-
-        def initial_state(self):
-            return {"y": 1.0}
-
-        @classmethod
-        def derivatives(cls, g, x, u, P, T, m, H):
-            return {"y": np.where(x["y"] < 0.9, np.nan, -x["y"])}
-
     net = netsim.Network("failing")
     net.add(Bad("d"))
     with pytest.raises(SolverError) as e:
@@ -245,17 +247,6 @@ def test_creeping_towards_an_undefined_state_stops_early(method):
     there (CVODE: 200 000 steps, 1.26 million evaluations, about a minute);
     now it stops once the non-finite trials are most of the segment's
     evaluations, with the time and the state in the message."""
-
-    class Bad(netsim.Component):
-        states = (netsim.StateSpec("y", "-", "decaying value", scale=1.0),)
-
-        def initial_state(self):
-            return {"y": 1.0}
-
-        @classmethod
-        def derivatives(cls, g, x, u, P, T, m, H):
-            return {"y": np.where(x["y"] < 0.9, np.nan, -x["y"])}
-
     net = netsim.Network("failing")
     net.add(Bad("d"))
     with pytest.raises(SolverError) as e:
