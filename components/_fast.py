@@ -21,8 +21,8 @@ import math
 import numba
 import numpy as np
 
-from netsim._fast import (_plain, isentropic_pressure_scalar, isentropic_temperature_scalar, lazy_vectorize,
-                          orifice_mass_flow_scalar, upstream_temperature_scalar)
+from netsim._fast import (_plain, isentropic_temperature_scalar, lazy_vectorize, mass_pressure,  # noqa: F401
+                          mass_pressure_scalar, orifice_mass_flow_scalar, upstream_temperature_scalar)
 from netsim.gas import CP_AIR as _CP
 from netsim.gas import GAMMA, R_CRIT
 from netsim.gas import R_AIR as _R
@@ -46,16 +46,6 @@ def _temperature(mode, p, m, V, p0, T0):
     if mode == 1.0:
         return isentropic_temperature_scalar(p, p0, T0)
     return (p if p > 1.0 else 1.0) * V / ((m if m > 1e-300 else 1e-300) * _R)
-
-
-@numba.njit(cache=True, error_model="numpy", inline="always")
-def mass_pressure_scalar(mode, m, V, p0, T0):
-    """netsim.gas.pressure_of_mass for one volume whose state is its mass ``m``
-    [kg] (mode 1 isentropic: ``p0 (m/(V rho0))^gamma``; mode 0 isothermal:
-    ``m R T0 / V``) [Pa]."""
-    if mode == 1.0:
-        return isentropic_pressure_scalar(m, V, p0, T0)
-    return m * _R * T0 / V
 
 
 _F8 = "float64("
@@ -165,21 +155,12 @@ def chamber_acceleration(p, x, v, area, p_atm, f0, ks, k_load, xc, stroke, k_sto
                                        viscous, mass, coulomb, stick_velocity, stick_time)
 
 
-@lazy_vectorize(_sig(5))
-def mass_pressure(mode, m, V, p0, T0):
-    """Element-wise :func:`mass_pressure_scalar` [Pa]: the pressure of the
-    volumes whose state is their mass (the numpy kernels' twin of the compiled
-    kernels' call, so both agree to the bit)."""
-    return mass_pressure_scalar(mode, m, V, p0, T0)
-
-
 # export the plain numpy ufuncs behind numba's DUFuncs (netsim._fast._plain says why)
 karnopp_friction = _plain(karnopp_friction)
 stop_force = _plain(stop_force)
 seat_area = _plain(seat_area)
 smooth_opening = _plain(smooth_opening)
 chamber_acceleration = _plain(chamber_acceleration)
-mass_pressure = _plain(mass_pressure)
 
 
 _GAM = GAMMA
@@ -314,6 +295,7 @@ def line_rates1(p, m, F, z, Pa, Pb, Ta, Tb, Ha, Hb, mode, V, tau_d, A_ell, r_lam
         rf[j] = r
         uf[j] = F[j] / (r * area)
     # continuity and energy of the nodes
+    dpdt = out  # the nodes' dp/dt, read by the damped pressures below: out's first N rows but isentropic's
     if adiabatic:
         Hf = work[4 * (N + 1):5 * (N + 1)]  # enthalpy flow through each face towards b [W]
         for j in range(N + 1):
@@ -328,15 +310,14 @@ def line_rates1(p, m, F, z, Pa, Pb, Ta, Tb, Ha, Hb, mode, V, tau_d, A_ell, r_lam
             out[i] = (_GAM - 1.0) * (Hf[i] - Hf[i + 1]) / V[i]
             out[N + i] = F[i] - F[i + 1]
     elif mode == 1.0:  # isentropic: the masses are the states (dm/dt); dp/dt for the damping
-        dpw = work[4 * (N + 1):5 * (N + 1)]
+        dpdt = work[4 * (N + 1):5 * (N + 1)]
         for i in range(N):
             dF = F[i] - F[i + 1]
             out[i] = dF
-            dpw[i] = _GAM * _R * T[i] * dF / V[i]
+            dpdt[i] = _GAM * _R * T[i] * dF / V[i]
     else:
-        kR = _R
         for i in range(N):
-            out[i] = kR * T[i] * (F[i] - F[i + 1]) / V[i]
+            out[i] = _R * T[i] * (F[i] - F[i + 1]) / V[i]
     # momentum of the state faces
     nf = f1 - f0
     for jj in range(f0, f1):
@@ -349,9 +330,9 @@ def line_rates1(p, m, F, z, Pa, Pb, Ta, Tb, Ha, Hb, mode, V, tau_d, A_ell, r_lam
             r34 = sr * math.sqrt(sr)  # re ** 0.75 (two square roots cost less than a pow)
             fr = fr * math.sqrt(1.0 + (r34 / blasius_cross) ** 2)
         if jj > 0:
-            ql = p[jj - 1] + tau_d * (work[4 * (N + 1) + jj - 1] if mode == 1.0 else out[jj - 1]) if damped else p[jj - 1]
+            ql = p[jj - 1] + tau_d * dpdt[jj - 1] if damped else p[jj - 1]
         if jj < N:
-            qr = p[jj] + tau_d * (work[4 * (N + 1) + jj] if mode == 1.0 else out[jj]) if damped else p[jj]
+            qr = p[jj] + tau_d * dpdt[jj] if damped else p[jj]
         if jj == 0:      # flow end a: entry from / exit into the volume at a
             if Fj >= 0.0:
                 drive = line_entry_drive(Pa, Ta, qr, uf[0], rho[0], entry_loss, p_floor)

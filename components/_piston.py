@@ -19,10 +19,9 @@ from typing import Literal
 import numpy as np
 
 from netsim import StateSpec
-from netsim.gas import R_AIR, isentropic_temperature, mass_is_state, orifice_flow, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, mass_is_state, orifice_flow, pressure_of_mass, volume_pressure_rate
 
 from . import _fast
-from ._spec import MODES
 
 __all__ = [
     "Thermal",
@@ -281,9 +280,9 @@ def cavity_state_specs(cavities, thermal: str) -> tuple[StateSpec, ...]:
 def cavity_pressure(mode, m, V, p0, T0):
     """Pressure [Pa] of a cavity whose state is its mass ``m`` [kg]
     (:func:`netsim.gas.pressure_of_mass`: isentropic ``p0 (m / (V rho0))^gamma``,
-    ``rho0 = p0 / (R T0)``; isothermal ``m R T0 / V``), by the compiled kernels'
-    own scalar function (:func:`components._fast.mass_pressure_scalar`), so
-    the numpy and compiled kernels agree to the bit.
+    ``rho0 = p0 / (R T0)``; isothermal ``m R T0 / V``), which evaluates the
+    compiled kernels' own scalar function (:func:`netsim._fast.mass_pressure_scalar`),
+    so the numpy and compiled kernels agree to the bit.
 
     Parameters
     ----------
@@ -298,7 +297,7 @@ def cavity_pressure(mode, m, V, p0, T0):
     """
     if mode not in ("isentropic", "isothermal"):
         raise ValueError(f"cavity_pressure: the {mode!r} model carries the pressure as a state")
-    return _fast.mass_pressure(MODES[mode], m, V, p0, T0)
+    return pressure_of_mass(mode, m, V, p0, T0)
 
 
 _P_FLOOR = 1.0

@@ -129,6 +129,24 @@ def isentropic_pressure(m, V, p0, T0):
     return isentropic_pressure_scalar(m, V, p0, T0)
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def mass_pressure_scalar(mode, m, V, p0, T0):
+    """netsim.gas.pressure_of_mass for one volume whose state is its mass ``m``
+    [kg] (mode 1 isentropic: ``p0 (m/(V rho0))^gamma``; mode 0 isothermal:
+    ``m R T0 / V``) [Pa]: the one source of the rule, for the compiled
+    kernels and (through :func:`mass_pressure`) the numpy ones."""
+    if mode == 1.0:
+        return isentropic_pressure_scalar(m, V, p0, T0)
+    return m * _R * T0 / V
+
+
+@lazy_vectorize(["float64(float64, float64, float64, float64, float64)"])
+def mass_pressure(mode, m, V, p0, T0):
+    """Element-wise :func:`mass_pressure_scalar` [Pa] (the numpy kernels' twin
+    of the compiled kernels' call, so both agree to the bit)."""
+    return mass_pressure_scalar(mode, m, V, p0, T0)
+
+
 @numba.njit(cache=True, error_model="numpy")
 def upstream_temperature_scalar(p1, T1, p2, T2, b_lam):
     """Upstream temperature blended across zero pressure difference: T1 beyond
@@ -213,4 +231,5 @@ def _plain(f):
 orifice_mass_flow = _plain(orifice_mass_flow)
 isentropic_temperature = _plain(isentropic_temperature)
 isentropic_pressure = _plain(isentropic_pressure)
+mass_pressure = _plain(mass_pressure)
 upstream_temperature = _plain(upstream_temperature)

@@ -506,11 +506,10 @@ def pressure_of_mass(mode, m, V, p0, T0):
     >>> round(pressure_of_mass("isothermal", 1.2e-3, 1e-3, 1e5, 293.15))
     100978
     """
-    if mode == "isentropic":
-        return isentropic_pressure(m, V, p0, T0)
-    if mode == "isothermal":
-        return m * R_AIR * T0 / V
-    raise ValueError(f"pressure_of_mass: thermal mode must be 'isentropic' or 'isothermal', not {mode!r}")
+    if mode not in ("isentropic", "isothermal"):
+        raise ValueError(f"pressure_of_mass: thermal mode must be 'isentropic' or 'isothermal', not {mode!r}")
+    p = _fast.mass_pressure(1.0 if mode == "isentropic" else 0.0, m, V, p0, T0)  # the kernels' own rule
+    return p if np.ndim(p) else float(p)
 
 
 def mass_of_pressure(mode, p, V, p0, T0):
