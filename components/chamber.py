@@ -8,7 +8,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import R_AIR, isentropic_temperature, mass_of_pressure, pressure_of_mass, volume_pressure_rate
+from netsim.gas import R_AIR, isentropic_temperature, volume_pressure_rate
 from netsim.units import INCH, PSI
 
 from ._fast import chamber_acceleration
@@ -215,24 +215,13 @@ class BrakeChamber(WallHeat, Component):
         V = p.dead_volume + p.area * x
         return {"p": p.pressure, "m": p.pressure * V / (R_AIR * p.temperature), "x": x, "v": 0.0}
 
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m", mass)`` giving the isentropic or isothermal chamber the
-        absolute pressure ``pressure`` [Pa] at the stroke ``states["x"]`` (an
-        initial override of ``"chamber.p"``), else None."""
+    def mass_volume(self, name, states):
+        """The isentropic or isothermal chamber's pressure ``"p"`` from its mass
+        ``"m"`` at the stroke ``states["x"]`` (:meth:`netsim.Component.mass_volume`)."""
         p = self.params
         if name != "p" or p.thermal == "adiabatic":
             return None
-        V = p.dead_volume + p.area * states["x"]
-        return "m", float(mass_of_pressure(p.thermal, pressure, V, p.pressure, p.temperature))
-
-    def pressure_of_mass_state(self, name, states):
-        """The pressure [Pa] of the isentropic or isothermal chamber at ``states["m"]``
-        and stroke ``states["x"]`` (else None)."""
-        p = self.params
-        if name != "p" or p.thermal == "adiabatic":
-            return None
-        V = p.dead_volume + p.area * states["x"]
-        return float(pressure_of_mass(p.thermal, states["m"], V, p.pressure, p.temperature))
+        return "m", p.thermal, p.dead_volume + p.area * states["x"], p.pressure, p.temperature
 
     # ------------------------------------------------------------- kernels
     @classmethod

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, InputSpec, Parameters, PortSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT, mass_of_pressure, pressure_of_mass
+from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT
 from netsim.units import PSI
 
 from ._fast import FOOT_VALVE_PARAMS, foot_valve_flows
@@ -283,23 +283,13 @@ class FootValve(Component):
             v += tuple(VariableSpec(f"p_{n}", "Pa", f"absolute pressure of the {doc}") for n, _, doc in self._CAV)
         return v
 
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m_<cavity>", mass)`` giving an isentropic cavity the absolute
-        pressure ``pressure`` [Pa] (an initial override of ``"valve.p_<cavity>"``), else None."""
+    def mass_volume(self, name, states):
+        """An isentropic cavity's pressure ``"p_<cavity>"`` from its mass ``"m_<cavity>"``
+        (:meth:`netsim.Component.mass_volume`)."""
         p = self.params
         for n, v, _ in self._CAV:
             if name == f"p_{n}" and p.thermal == "isentropic":
-                return f"m_{n}", float(mass_of_pressure("isentropic", pressure, getattr(p, v), p.pressure,
-                                                        p.temperature))
-        return None
-
-    def pressure_of_mass_state(self, name, states):
-        """The pressure [Pa] of an isentropic cavity at its mass (else None)."""
-        p = self.params
-        for n, v, _ in self._CAV:
-            if name == f"p_{n}" and p.thermal == "isentropic":
-                return float(pressure_of_mass("isentropic", states[f"m_{n}"], getattr(p, v), p.pressure,
-                                              p.temperature))
+                return f"m_{n}", "isentropic", getattr(p, v), p.pressure, p.temperature
         return None
 
     @classmethod

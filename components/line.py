@@ -46,8 +46,7 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import (B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, mass_of_pressure, orifice_flow,
-                        pressure_of_mass)
+from netsim.gas import B_LAM_DEFAULT, CP_AIR, GAMMA, R_AIR, R_CRIT, orifice_flow
 
 from ._fast import line_end_enthalpy_v, line_rates
 from ._piston import cavity_pressure, cavity_temperature
@@ -430,34 +429,16 @@ class Line(Component):
             v += tuple(VariableSpec(f"p{i}", "Pa", f"pressure of node {i}") for i in range(self._n))
         return v
 
-    def _mass_node(self, name):
-        """The node index i of ``name`` ``"p{i}"`` if that node of this line has its mass as its state
-        (an isentropic lumped line), else None."""
+    def mass_volume(self, name, states):
+        """Node i's pressure ``"p{i}"`` from its mass ``"m{i}"`` on an isentropic
+        lumped line (:meth:`netsim.Component.mass_volume`)."""
         p = self.params
         if p.model != "lumped" or p.thermal != "isentropic" or not name.startswith("p") or not name[1:].isdigit():
             return None
         i = int(name[1:])
-        return i if i < self._n else None
-
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m{i}", mass)`` giving node i of an isentropic lumped line the
-        absolute pressure ``pressure`` [Pa] (an initial override of
-        ``"line.p{i}"``), else None."""
-        i = self._mass_node(name)
-        if i is None:
+        if i >= self._n:
             return None
-        p = self.params
-        V = self.node_volumes()[i]
-        return f"m{i}", float(mass_of_pressure("isentropic", pressure, V, p.pressure, p.temperature))
-
-    def pressure_of_mass_state(self, name, states):
-        """The pressure [Pa] of node i (``name`` ``"p{i}"``) of an isentropic lumped line at its mass (else None)."""
-        i = self._mass_node(name)
-        if i is None:
-            return None
-        p = self.params
-        return float(pressure_of_mass("isentropic", states[f"m{i}"], self.node_volumes()[i], p.pressure,
-                                      p.temperature))
+        return f"m{i}", "isentropic", self.node_volumes()[i], p.pressure, p.temperature
 
     # ------------------------------------------------------------ Jacobian structure
     def _n_node_states(self) -> int:

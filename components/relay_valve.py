@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT, mass_is_state, mass_of_pressure, pressure_of_mass
+from netsim.gas import B_LAM_DEFAULT, R_AIR, R_CRIT, mass_is_state
 from netsim.units import PSI
 
 from ._piston import (Thermal, branch_friction, cavity_pressure, cavity_rates, cavity_state_specs, cavity_temperature,
@@ -304,24 +304,14 @@ class RelayValve(Component):
         its state under ``thermal`` (:func:`netsim.gas.mass_is_state`)."""
         return mass_is_state(thermal, sign != 0.0)
 
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m_<cavity>", mass)`` giving a cavity whose state is its mass the
-        absolute pressure ``pressure`` [Pa] at the piston travel
-        ``states["x"]`` (an initial override of ``"valve.p_<cavity>"``), else None."""
+    def mass_volume(self, name, states):
+        """A cavity's pressure ``"p_<cavity>"`` from its mass ``"m_<cavity>"`` at the
+        piston travel ``states["x"]``, for a cavity whose state is its mass
+        (:meth:`netsim.Component.mass_volume`)."""
         p = self.params
         for n, V0, sign, _ in self.cavities(p):
             if name == f"p_{n}" and self.mass_state(p.thermal, sign):
-                V = V0 + sign * p.piston_area * states["x"]
-                return f"m_{n}", float(mass_of_pressure(p.thermal, pressure, V, p.pressure, p.temperature))
-        return None
-
-    def pressure_of_mass_state(self, name, states):
-        """The pressure [Pa] of a cavity whose state is its mass, at its mass and the piston travel (else None)."""
-        p = self.params
-        for n, V0, sign, _ in self.cavities(p):
-            if name == f"p_{n}" and self.mass_state(p.thermal, sign):
-                V = V0 + sign * p.piston_area * states["x"]
-                return float(pressure_of_mass(p.thermal, states[f"m_{n}"], V, p.pressure, p.temperature))
+                return f"m_{n}", p.thermal, V0 + sign * p.piston_area * states["x"], p.pressure, p.temperature
         return None
 
     def state_specs(self):

@@ -8,7 +8,7 @@ from typing import Literal, Optional
 import numpy as np
 
 from netsim import Component, Parameters, PortSpec, StateSpec, VariableSpec, param
-from netsim.gas import GAMMA, R_AIR, isentropic_temperature, mass_of_pressure, pressure_of_mass, volume_pressure_rate
+from netsim.gas import GAMMA, R_AIR, isentropic_temperature, volume_pressure_rate
 
 from ._piston import cavity_pressure, per_evaluation
 
@@ -153,20 +153,12 @@ class Reservoir(WallHeat, Component):
             s += (m,)
         return s
 
-    def mass_for_pressure(self, name, pressure, states):
-        """``("m", mass)`` giving the isentropic tank the absolute pressure
-        ``pressure`` [Pa] (an initial override of ``"tank.p"``), else None."""
+    def mass_volume(self, name, states):
+        """The isentropic tank's pressure ``"p"`` from its mass ``"m"`` (:meth:`netsim.Component.mass_volume`)."""
         p = self.params
         if name != "p" or p.thermal != "isentropic":
             return None
-        return "m", float(mass_of_pressure("isentropic", pressure, p.volume, p.pressure, p.temperature))
-
-    def pressure_of_mass_state(self, name, states):
-        """The isentropic tank's pressure [Pa] at ``states["m"]`` (else None)."""
-        p = self.params
-        if name != "p" or p.thermal != "isentropic":
-            return None
-        return float(pressure_of_mass("isentropic", states["m"], p.volume, p.pressure, p.temperature))
+        return "m", "isentropic", p.volume, p.pressure, p.temperature
 
     def initial_state(self):
         p = self.params

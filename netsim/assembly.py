@@ -799,7 +799,7 @@ class Assembly:
                 if k not in self.state_index:
                     comp, _, sname = str(k).partition(".")
                     c = self.network._components.get(comp)
-                    if c is not None and c.mass_for_pressure(sname, 1e5, dict(c.initial_state())) is not None:
+                    if c is not None and c.mass_volume(sname, dict(c.initial_state())) is not None:
                         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
                             raise InputError(f"initial: {k!r} must be a number [Pa], not {v!r}")
                         pressures.append((k, float(v)))
@@ -854,7 +854,7 @@ class Assembly:
         """``[(j, component, pressure name)]`` of every state that is the mass
         of a volume standing for its pressure (an isentropic volume, an
         isothermal chamber or piston cavity: :func:`netsim.gas.mass_is_state`;
-        :meth:`~netsim.Component.mass_for_pressure`)."""
+        :meth:`~netsim.Component.mass_volume`)."""
         out = []
         for g in self.groups:
             for i, c in enumerate(g.components):
@@ -865,7 +865,7 @@ class Assembly:
                     pname = "p" + s.name[1:]
                     if f"{c.name}.{pname}" in self.state_index:
                         continue  # an adiabatic volume: p and m both states
-                    hit = c.mass_for_pressure(pname, 1e5, own)
+                    hit = c.mass_volume(pname, own)
                     if hit is not None and hit[0] == s.name:
                         out.append((g.offset + k * g.n + i, c, pname))
         return out

@@ -423,20 +423,41 @@ class Component:
         """Initial values of the states, by name."""
         return {}
 
-    def mass_for_pressure(self, name: str, pressure: float, states: dict) -> tuple[str, float] | None:
-        """For a volume whose state is its mass but whose pressure ``name``
-        (``"p"``, ``"p_delivery"``, ``"p3"``) is what the user set (an initial
-        override ``{"tank.p": ...}``): ``(mass state name, mass [kg])`` that
-        gives it the absolute pressure ``pressure`` [Pa] at the component's
-        other states ``states`` (by name); None if ``name`` is no such pressure
-        (:func:`netsim.gas.mass_is_state`)."""
+    def mass_volume(self, name: str, states: dict) -> tuple[str, str, float, float, float] | None:
+        """Where the pressure ``name`` (``"p"``, ``"p_delivery"``, ``"p3"``) of a
+        volume whose state is its mass comes from (:func:`netsim.gas.mass_is_state`):
+        ``(mass state name, thermal mode, volume [m^3] at the component's states
+        ``states`` (by name), reference pressure [Pa], reference temperature
+        [K])`` of :func:`netsim.gas.pressure_of_mass`; None if ``name`` is no
+        such pressure. A component with such volumes defines this one method;
+        :meth:`mass_for_pressure` and :meth:`pressure_of_mass_state` follow."""
         return None
+
+    def mass_for_pressure(self, name: str, pressure: float, states: dict) -> tuple[str, float] | None:
+        """For a volume whose state is its mass but whose pressure ``name`` is
+        what the user set (an initial override ``{"tank.p": ...}``): ``(mass
+        state name, mass [kg])`` that gives it the absolute pressure
+        ``pressure`` [Pa] at the component's other states ``states`` (by name);
+        None if ``name`` is no such pressure (:meth:`mass_volume`)."""
+        hit = self.mass_volume(name, states)
+        if hit is None:
+            return None
+        from .gas import mass_of_pressure
+
+        mname, mode, V, p0, T0 = hit
+        return mname, float(mass_of_pressure(mode, pressure, V, p0, T0))
 
     def pressure_of_mass_state(self, name: str, states: dict) -> float | None:
         """The inverse of :meth:`mass_for_pressure`: the absolute pressure [Pa]
         ``name`` of a volume whose state is its mass, at the component's states
         ``states`` (by name); None if ``name`` is no such pressure."""
-        return None
+        hit = self.mass_volume(name, states)
+        if hit is None:
+            return None
+        from .gas import pressure_of_mass
+
+        mname, mode, V, p0, T0 = hit
+        return float(pressure_of_mass(mode, states[mname], V, p0, T0))
 
     def port_specs(self) -> tuple[PortSpec, ...]:
         """The ports of this instance (may depend on options, e.g. a line's end kinds)."""
